@@ -1,0 +1,210 @@
+"""The ``divrepro`` command line."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import click
+import typer
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    ProgressColumn,
+    Task,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+from rich.table import Table
+from rich.text import Text
+
+from divrepro import __version__
+from divrepro.errors import UserError
+
+app = typer.Typer(
+    help="Reproduce Hong et al. (NeurIPS 2018), Diversity-Driven Exploration for Deep RL.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+console = Console(stderr=True)
+
+
+class RateColumn(ProgressColumn):
+    """Env steps per second (summed over the seeds trained together)."""
+
+    def render(self, task: Task) -> Text:
+        speed = task.finished_speed or task.speed
+        return Text("-- steps/s" if speed is None else f"{speed:,.0f} steps/s", style="cyan")
+
+
+def make_progress() -> Progress:
+    return Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        RateColumn(),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        console=console,
+        disable=not console.is_terminal,
+    )
+
+
+def version_callback(value: bool) -> None:
+    if value:
+        print(f"divrepro {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def root(
+    version: Annotated[
+        bool, typer.Option("--version", callback=version_callback, is_eager=True,
+                           help="Show the version and exit.")
+    ] = False,
+) -> None:
+    """Reproduce Hong et al. (NeurIPS 2018), Diversity-Driven Exploration for Deep RL."""
+
+
+def resolve_seeds(seeds: int | None, seed: list[int] | None, default: int) -> list[int]:
+    if seeds is not None and seed:
+        raise UserError("give either --seeds N or --seed K (repeatable), not both")
+    if seed:
+        if any(s < 0 for s in seed):
+            raise UserError("--seed values must be non-negative integers")
+        return sorted(set(seed))
+    n = default if seeds is None else seeds
+    if n < 1:
+        raise UserError(f"--seeds must be at least 1, got {n}")
+    return list(range(n))
+
+
+@app.command()
+def gridworld(
+    size: Annotated[list[int] | None, typer.Option(
+        help="Grid side length, repeatable. [default: 50, 100 and 200]")] = None,
+    reward: Annotated[str, typer.Option(help="sparse, deceptive or both.")] = "both",
+    method: Annotated[list[str] | None, typer.Option(
+        help="dqn, noisy-dqn, div-dqn or div-dqn-linear; repeatable. "
+             "[default: dqn, noisy-dqn, div-dqn]")] = None,
+    seeds: Annotated[int | None, typer.Option(
+        help="Run seeds 0..N-1. [default: 5]")] = None,
+    seed: Annotated[list[int] | None, typer.Option(
+        help="Run this seed; repeatable (instead of --seeds).")] = None,
+    budget: Annotated[str, typer.Option(help="Named budget: smoke or paper.")] = "paper",
+    steps: Annotated[int | None, typer.Option(
+        help="Env steps per seed; overrides the budget's.")] = None,
+    runs_dir: Annotated[Path, typer.Option(help="Where run directories go.")] = Path("runs"),
+    batch: Annotated[bool, typer.Option(
+        help="Train the seeds of a cell together as one ensemble.")] = True,
+) -> None:
+    """Table 1 / Fig. 2: DQN, Noisy-DQN and Div-DQN on the huge gridworld (Sec. 4.2)."""
+    from divrepro import gridworld as gw
+    from divrepro.dqn import METHODS
+    from divrepro.envs.gridworld import REWARD_SETTINGS
+    from divrepro.paper import TABLE1
+    from divrepro.presets import (
+        BUDGETS,
+        GRIDWORLD_DEFAULT_SEEDS,
+        GRIDWORLD_METHODS,
+        GRIDWORLD_SIZES,
+        gridworld_steps,
+    )
+    from divrepro.runs import check_writable
+
+    sizes = size or list(GRIDWORLD_SIZES)
+    for s in sizes:
+        if s < 2:
+            raise UserError(f"--size must be an integer of at least 2, got {s}")
+    rewards = list(REWARD_SETTINGS) if reward == "both" else [reward]
+    if reward != "both" and reward not in REWARD_SETTINGS:
+        raise UserError(f"unknown --reward {reward!r}; choose sparse, deceptive or both")
+    methods = method or list(GRIDWORLD_METHODS)
+    for m in methods:
+        if m not in METHODS:
+            raise UserError(f"unknown --method {m!r}; choose from {', '.join(METHODS)}")
+    if budget not in BUDGETS:
+        raise UserError(f"unknown --budget {budget!r}; choose from {', '.join(BUDGETS)}")
+    if steps is not None and steps < 1:
+        raise UserError(f"--steps must be at least 1, got {steps}")
+    seed_list = resolve_seeds(seeds, seed, GRIDWORLD_DEFAULT_SEEDS)
+    check_writable(runs_dir)
+
+    cells = [(r, s, m) for r in rewards for s in sizes for m in methods]
+    # Check every cell's directories before training anything, so a conflict fails fast.
+    from divrepro import runs
+
+    for r, s, m in cells:
+        cfg = gw.gridworld_config(m, budget, s, steps)
+        for k in seed_list:
+            path = runs.seed_dir(runs_dir, gw.SECTION, gw.cell_name(r, s), m, k)
+            runs.run_status(path, gw.run_spec(r, s, m, k, budget, cfg))
+
+    results: list[tuple[str, int, str, list[gw.SeedOutcome]]] = []
+    with make_progress() as progress:
+        for r, s, m in cells:
+            per_seed = steps if steps is not None else gridworld_steps(budget, s)
+            task = progress.add_task(f"{r}-{s} {m}", total=per_seed * len(seed_list))
+            outcomes = gw.run_cell(
+                runs_dir, r, s, m, seed_list, budget, steps, batch,
+                on_steps=lambda k, task=task: progress.advance(task, k),
+            )
+            progress.update(task, completed=per_seed * len(seed_list))
+            skipped = [o.seed for o in outcomes if o.status == "skipped"]
+            if skipped:
+                progress.console.print(
+                    f"{r}-{s} {m}: seeds {skipped} already finished in {runs_dir}, skipped")
+            results.append((r, s, m, outcomes))
+
+    table = Table(title="Average return over the last ten episodes (mean over seeds)")
+    for col in ("setting", "method", "seeds", "ours", "paper"):
+        table.add_column(col)
+    import numpy as np
+
+    for r, s, m, outcomes in results:
+        vals = [o.last10 for o in outcomes if o.last10 is not None]
+        ours = f"{np.mean(vals):.3f} ± {np.std(vals):.3f}" if vals else "-"
+        paper = TABLE1.get((r, s, m))
+        table.add_row(f"{r} {s}x{s}", m, str(len(vals)), ours,
+                      "-" if paper is None else f"{paper:.3f}")
+    Console().print(table)
+
+
+@app.command()
+def report(
+    runs_dir: Annotated[Path, typer.Option(help="Runs directory to read.")] = Path("runs"),
+    out: Annotated[Path, typer.Option(help="Report directory to write.")] = Path("report"),
+) -> None:
+    """Render Table 1, Fig. 2 heatmaps and learning curves from the runs found."""
+    from divrepro.report.build import build_report
+
+    written = build_report(runs_dir, out)
+    console.print(f"wrote {len(written)} files to {out}/ (open {out / 'index.html'})")
+
+
+def main() -> None:
+    """Entry point: every user error is one line on stderr and a non-zero exit."""
+    try:
+        code = app(standalone_mode=False)
+    except UserError as err:
+        print(f"divrepro: error: {err}", file=sys.stderr)
+        sys.exit(2)
+    except click.exceptions.UsageError as err:
+        print(f"divrepro: error: {err.format_message()}", file=sys.stderr)
+        sys.exit(2)
+    except click.exceptions.Abort:
+        print("divrepro: interrupted", file=sys.stderr)
+        sys.exit(130)
+    except KeyboardInterrupt:
+        print("divrepro: interrupted", file=sys.stderr)
+        sys.exit(130)
+    sys.exit(code if isinstance(code, int) else 0)
+
+
+if __name__ == "__main__":
+    main()

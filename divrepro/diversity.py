@@ -1,0 +1,122 @@
+"""The paper's contribution as small pure functions (Sections 3.1-3.4).
+
+Every function here is framework-light: tensors in, tensors out, no state. They are what the
+gridworld, Atari and MuJoCo agents share, and what a user imports into an agent of their own.
+
+Shapes use ``...`` for any leading batch dimensions (seeds, batch) and ``A`` for actions.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+
+def softmax_policy_kl(q: torch.Tensor, q_prior: torch.Tensor) -> torch.Tensor:
+    """D_KL(pi || pi') with pi = softmax(Q(s, .)) and pi' = softmax(Q'(s, .)) (Sec. 3.1, Eq. 5).
+
+    Args:
+        q: current Q-values, shape (..., A); gradients flow through it.
+        q_prior: past Q-values Q'(s, .) stored in the replay, shape (..., A); treated as constant.
+
+    Returns:
+        KL divergence per state, shape (...).
+    """
+    log_pi = F.log_softmax(q, dim=-1)
+    log_pi_prior = F.log_softmax(q_prior.detach(), dim=-1)
+    return (log_pi.exp() * (log_pi - log_pi_prior)).sum(dim=-1)
+
+
+def categorical_kl(logits: torch.Tensor, prior_logits: torch.Tensor) -> torch.Tensor:
+    """D_KL(pi(s) || pi'(s)) between two categorical policies given by logits (Eq. 7).
+
+    Shapes: (..., A) -> (...). The prior is treated as constant.
+    """
+    return softmax_policy_kl(logits, prior_logits)
+
+
+def action_mse(action: torch.Tensor, prior_action: torch.Tensor) -> torch.Tensor:
+    """D(pi(s), a') as the mean squared error between actions (Sec. 3.1, Eq. 6).
+
+    Shapes: (..., action_dim) -> (...). The prior action is treated as constant.
+    """
+    return ((action - prior_action.detach()) ** 2).mean(dim=-1)
+
+
+def clip_distance(distance: torch.Tensor, c: float) -> torch.Tensor:
+    """Clip D to [-c, c] (Sec. 3.4). Where D is clipped, its gradient is zero.
+
+    Shapes: any -> same.
+    """
+    if c <= 0:
+        raise ValueError(f"clip constant c must be positive, got {c}")
+    return distance.clamp(-c, c)
+
+
+def diversity_loss(
+    base_loss: torch.Tensor, distance: torch.Tensor, alpha: torch.Tensor | float
+) -> torch.Tensor:
+    """L_D = L - E[alpha * D(pi, pi')] (Eq. 4).
+
+    Args:
+        base_loss: the algorithm's own loss L, shape (E,) (one value per ensemble member/seed).
+        distance: (clipped) distances, shape (E, B): the expectation is the mean over B.
+        alpha: scaling factor, a float or shape (E,).
+    Returns:
+        shape (E,).
+    """
+    return base_loss - alpha * distance.mean(dim=-1)
+
+
+def distance_based_alpha(
+    alpha: np.ndarray, mean_distance: np.ndarray, delta: float
+) -> np.ndarray:
+    """Distance-based adaptive scaling (Eq. 8): alpha * 1.01 if E[D] <= delta, else alpha * 0.99.
+
+    Shapes: alpha (E,), mean_distance (E,) -> (E,). Pure: returns a new array.
+    """
+    alpha = np.asarray(alpha, dtype=np.float64)
+    return np.where(np.asarray(mean_distance) <= delta, alpha * 1.01, alpha * 0.99)
+
+
+def linear_alpha(step: int, alpha_init: float, decay_steps: int) -> float:
+    """Linearly annealed alpha: alpha_init at step 0, down to 0 at ``decay_steps`` (Sec. 3.3).
+
+    The paper does not give the schedule; see REPRODUCE.md for the one we chose.
+    """
+    if decay_steps <= 0:
+        return 0.0
+    return alpha_init * max(0.0, 1.0 - step / decay_steps)
+
+
+def performance_based_alpha(performance: np.ndarray, mode: str) -> np.ndarray:
+    """Performance-based alpha per prior policy (Eq. 9).
+
+    Proactive: -(2 (P - P_min) / (P_max - P_min) - 1), in [-1, 1].
+    Reactive:  1 - (P - P_min) / (P_max - P_min),     in [0, 1].
+
+    When P_max == P_min the normalised performance is undefined; we take it as 0.5 (every prior
+    policy is "average"), which gives 0 for proactive and 0.5 for reactive (see REPRODUCE.md).
+
+    Shapes: performance (n,) -> (n,).
+    """
+    p = np.asarray(performance, dtype=np.float64)
+    p_min, p_max = p.min(), p.max()
+    if p_max == p_min:
+        normalised = np.full_like(p, 0.5)
+    else:
+        normalised = (p - p_min) / (p_max - p_min)
+    if mode == "proactive":
+        return -(2.0 * normalised - 1.0)
+    if mode == "reactive":
+        return 1.0 - normalised
+    raise ValueError(f"mode must be 'proactive' or 'reactive', got {mode!r}")
+
+
+def linear_schedule(step: int, start: float, end: float, duration: int) -> float:
+    """Linear interpolation from ``start`` to ``end`` over ``duration`` steps, then constant."""
+    if duration <= 0:
+        return end
+    frac = min(1.0, step / duration)
+    return start + frac * (end - start)

@@ -1,0 +1,5 @@
+"""Errors a user can fix: the CLI prints their message on one line, with no traceback."""
+
+
+class UserError(Exception):
+    """Bad input or a refused operation; ``str(err)`` is the one line the CLI prints."""

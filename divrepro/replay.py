@@ -1,0 +1,71 @@
+"""Experience replay Z for E seeds stepped in lockstep, with the past Q-values Q'(s, .) (Sec. 3.1).
+
+All seeds add one transition per step, so they share the write pointer and the fill level; each
+seed samples its own indices from its own random stream.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+
+
+class EnsembleReplay:
+    """Ring buffers of shape (E, capacity, ...) in numpy; samples come back as torch tensors."""
+
+    def __init__(self, n: int, capacity: int, obs_dim: int, n_actions: int) -> None:
+        self.n, self.capacity = n, capacity
+        self.obs = np.zeros((n, capacity, obs_dim), dtype=np.float32)
+        self.next_obs = np.zeros((n, capacity, obs_dim), dtype=np.float32)
+        self.actions = np.zeros((n, capacity), dtype=np.int64)
+        self.rewards = np.zeros((n, capacity), dtype=np.float32)
+        self.terminated = np.zeros((n, capacity), dtype=np.float32)
+        self.q_prior = np.zeros((n, capacity, n_actions), dtype=np.float32)
+        self.ptr = 0
+        self.size = 0
+        self._rows = np.arange(n)[:, None]
+
+    def add(
+        self,
+        obs: np.ndarray,
+        action: np.ndarray,
+        reward: np.ndarray,
+        next_obs: np.ndarray,
+        terminated: np.ndarray,
+        q_prior: np.ndarray,
+    ) -> None:
+        """Store one transition per seed; ``q_prior`` (E, A) is Q(s, .) at storing time (Q')."""
+        i = self.ptr
+        self.obs[:, i] = obs
+        self.actions[:, i] = action
+        self.rewards[:, i] = reward
+        self.next_obs[:, i] = next_obs
+        self.terminated[:, i] = terminated
+        self.q_prior[:, i] = q_prior
+        self.ptr = (i + 1) % self.capacity
+        self.size = min(self.size + 1, self.capacity)
+
+    def sample(self, uniforms: np.ndarray) -> dict[str, torch.Tensor]:
+        """Uniform sampling U(Z): ``uniforms`` (E, B) in [0, 1) become indices (E, B)."""
+        idx = np.minimum((uniforms * self.size).astype(np.int64), self.size - 1)
+        rows = self._rows
+        return {
+            "obs": torch.from_numpy(self.obs[rows, idx]),
+            "actions": torch.from_numpy(self.actions[rows, idx]),
+            "rewards": torch.from_numpy(self.rewards[rows, idx]),
+            "next_obs": torch.from_numpy(self.next_obs[rows, idx]),
+            "terminated": torch.from_numpy(self.terminated[rows, idx]),
+            "q_prior": torch.from_numpy(self.q_prior[rows, idx]),
+        }
+
+    def state(self) -> dict[str, Any]:
+        names = ("obs", "next_obs", "actions", "rewards", "terminated", "q_prior")
+        return {"ptr": self.ptr, "size": self.size, **{k: getattr(self, k) for k in names}}
+
+    def load_state(self, state: dict[str, Any]) -> None:
+        for key, value in state.items():
+            if isinstance(value, np.ndarray):
+                getattr(self, key)[...] = value
+        self.ptr, self.size = int(state["ptr"]), int(state["size"])
