@@ -6,7 +6,6 @@ import sys
 from pathlib import Path
 from typing import Annotated
 
-import click
 import typer
 from rich.console import Console
 from rich.progress import (
@@ -194,15 +193,19 @@ def main() -> None:
     except UserError as err:
         print(f"divrepro: error: {err}", file=sys.stderr)
         sys.exit(2)
-    except click.exceptions.UsageError as err:
-        print(f"divrepro: error: {err.format_message()}", file=sys.stderr)
-        sys.exit(2)
-    except click.exceptions.Abort:
-        print("divrepro: interrupted", file=sys.stderr)
-        sys.exit(130)
     except KeyboardInterrupt:
         print("divrepro: interrupted", file=sys.stderr)
         sys.exit(130)
+    except Exception as err:
+        # Typer may vendor its own click, so recognise click's errors by shape, not class.
+        if type(err).__name__ == "Abort":
+            print("divrepro: interrupted", file=sys.stderr)
+            sys.exit(130)
+        if hasattr(err, "format_message") and hasattr(err, "exit_code"):
+            message = " ".join(err.format_message().split())
+            print(f"divrepro: error: {message}", file=sys.stderr)
+            sys.exit(err.exit_code or 2)
+        raise
     sys.exit(code if isinstance(code, int) else 0)
 
 

@@ -1,0 +1,98 @@
+"""Subprocess smoke runs of the CLI, and its handling of bad input."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ENV = {**os.environ, "MPLBACKEND": "Agg"}
+
+
+def divrepro(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "divrepro.cli", *args], capture_output=True,
+                          text=True, cwd=cwd, env=ENV, timeout=600)
+
+
+@pytest.fixture(scope="module")
+def smoke_runs(tmp_path_factory) -> Path:
+    runs = tmp_path_factory.mktemp("runs")
+    r = divrepro("gridworld", "--size", "50", "--reward", "sparse", "--method", "div-dqn",
+                 "--seeds", "1", "--budget", "smoke", "--runs-dir", str(runs))
+    assert r.returncode == 0, r.stderr
+    r = divrepro("gridworld", "--size", "12", "--budget", "smoke", "--seeds", "2",
+                 "--runs-dir", str(runs))
+    assert r.returncode == 0, r.stderr
+    return runs
+
+
+def test_gridworld_smoke_writes_the_contract(smoke_runs):
+    d = smoke_runs / "gridworld" / "sparse-50" / "div-dqn" / "seed-0"
+    for name in ("config.json", "progress.csv", "visits.npy", "result.json"):
+        assert (d / name).is_file(), name
+    assert len(list((smoke_runs / "gridworld").glob("*-12/*/seed-*"))) == 12
+
+
+def test_rerun_skips_finished(smoke_runs):
+    r = divrepro("gridworld", "--size", "50", "--reward", "sparse", "--method", "div-dqn",
+                 "--seeds", "1", "--budget", "smoke", "--runs-dir", str(smoke_runs))
+    assert r.returncode == 0 and "already finished" in r.stdout + r.stderr
+
+
+def test_report_writes_tables_and_figures(smoke_runs, tmp_path):
+    out = tmp_path / "report"
+    r = divrepro("report", "--runs-dir", str(smoke_runs), "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    for name in ("tables/table1.md", "tables/table1.csv", "tables/table1.tex",
+                 "figures/heatmap_sparse_50.png", "figures/heatmap_deceptive_12.png",
+                 "figures/gridworld_curves.png", "index.html", "README.md"):
+        assert (out / name).is_file(), name
+    md = (out / "tables" / "table1.md").read_text()
+    assert "- [paper 0.604]" in md  # deceptive 100x100 has no runs: shown as '-'
+    assert "(n=2)" in md
+
+
+def test_help_and_version():
+    r = divrepro("--version")
+    assert r.returncode == 0 and r.stdout.startswith("divrepro ")
+    r = divrepro("gridworld", "--help")
+    assert r.returncode == 0
+    for option in ("--size", "--reward", "--method", "--seeds", "--seed", "--budget", "--steps",
+                   "--runs-dir", "default: paper", "default: runs"):
+        assert option in r.stdout, option
+
+
+@pytest.mark.parametrize("args", [
+    ["gridworld", "--size", "0"],
+    ["gridworld", "--size", "-3"],
+    ["gridworld", "--size", "abc"],
+    ["gridworld", "--reward", "dense"],
+    ["gridworld", "--method", "ppo"],
+    ["gridworld", "--seeds", "x"],
+    ["gridworld", "--seeds", "0"],
+    ["gridworld", "--seed", "-1"],
+    ["gridworld", "--seeds", "2", "--seed", "1"],
+    ["gridworld", "--budget", "huge"],
+    ["gridworld", "--steps", "0"],
+    ["gridworld", "--runs-dir", "/proc/forbidden"],
+    ["report", "--runs-dir", "does-not-exist"],
+    ["report", "--runs-dir", "."],
+])
+def test_bad_input_is_one_line_without_traceback(args, tmp_path):
+    (tmp_path / "keep.txt").write_text("untouched")
+    r = divrepro(*args, cwd=tmp_path)
+    assert r.returncode != 0
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("divrepro: error:"), r.stderr
+    assert "Traceback" not in r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.txt"]
+
+
+def test_conflicting_config_is_refused_and_untouched(smoke_runs):
+    d = smoke_runs / "gridworld" / "sparse-50" / "div-dqn" / "seed-0" / "progress.csv"
+    before = d.read_bytes()
+    r = divrepro("gridworld", "--size", "50", "--reward", "sparse", "--method", "div-dqn",
+                 "--seeds", "1", "--steps", "123", "--runs-dir", str(smoke_runs))
+    assert r.returncode == 2 and "different configuration" in r.stderr
+    assert d.read_bytes() == before

@@ -1,0 +1,79 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import divrepro.envs  # noqa: F401  (registers the env)
+from divrepro.envs.gridworld import (
+    DECEPTIVE_REWARD,
+    GridworldEnv,
+    VecGridworld,
+    default_max_steps,
+    reward_map,
+)
+
+
+@pytest.mark.parametrize("reward", ["sparse", "deceptive"])
+def test_check_env(reward):
+    env = gym.make("divrepro/Gridworld-v0", size=12, reward=reward)
+    check_env(env.unwrapped, skip_render_check=False)
+
+
+def test_deceptive_block_matches_the_10x10_schematic():
+    grid = reward_map(10, "deceptive")
+    block = np.argwhere(grid == DECEPTIVE_REWARD)
+    assert block.min(axis=0).tolist() == [2, 2] and block.max(axis=0).tolist() == [7, 7]
+    assert len(block) == 36
+    assert grid[9, 9] == 1.0 and grid[0, 0] == 0.0
+    sparse = reward_map(10, "sparse")
+    assert sparse.sum() == 1.0
+
+
+def test_bad_settings_are_refused():
+    with pytest.raises(ValueError):
+        reward_map(1, "sparse")
+    with pytest.raises(ValueError):
+        reward_map(10, "dense")
+
+
+def test_walls_goal_and_time_limit():
+    env = GridworldEnv(size=3, reward="sparse", max_steps=5)
+    obs, _ = env.reset(seed=0)
+    assert obs.tolist() == [0, 0]
+    obs, r, term, trunc, _ = env.step(0)  # north into the wall
+    assert obs.tolist() == [0, 0] and r == 0.0 and not term and not trunc
+    for a in (1, 1, 3):
+        obs, r, term, trunc, _ = env.step(a)
+    obs, r, term, trunc, _ = env.step(3)  # reaches (2, 2) on the 5th step
+    assert obs.tolist() == [2, 2] and r == 1.0 and term and not trunc
+    env.reset()
+    for _ in range(5):
+        obs, r, term, trunc, _ = env.step(0)
+    assert trunc and not term
+
+
+def test_deceptive_cell_ends_the_episode():
+    env = GridworldEnv(size=10, reward="deceptive")
+    env.reset()
+    for a in (1, 1, 3):
+        obs, r, term, _, _ = env.step(a)
+    assert obs.tolist() == [2, 1] and not term
+    obs, r, term, _, _ = env.step(3)
+    assert obs.tolist() == [2, 2] and r == pytest.approx(0.01) and term
+
+
+def test_vector_env_autoresets_and_counts_visits():
+    env = VecGridworld(2, 4, "sparse", max_steps=3)
+    env.reset()
+    nxt, r, term, trunc, obs = env.step(np.array([1, 3]))
+    assert nxt.tolist() == [[1, 0], [0, 1]] and not term.any()
+    env.step(np.array([1, 3]))
+    nxt, r, term, trunc, obs = env.step(np.array([1, 3]))
+    assert trunc.all() and obs.tolist() == [[0, 0], [0, 0]]
+    # start counted at reset and after the auto-reset, plus 3 entered cells
+    assert env.visits[0, 0, 0] == 2 and env.visits[0].sum() == 5
+    assert env.visits[1, 0, 3] == 1
+
+
+def test_default_time_limit():
+    assert default_max_steps(50) == 200

@@ -1,0 +1,92 @@
+import numpy as np
+import pytest
+import torch
+from torch import nn
+
+from divrepro.dqn import DQNConfig, DQNLearner
+from divrepro.nets import (
+    EnsembleMLP,
+    EnsembleNoisyLinear,
+    factorised_noise,
+    seed_generators,
+)
+
+
+def test_member_matches_a_plain_torch_mlp():
+    net = EnsembleMLP([2, 8, 8, 4], seed_generators([0, 1, 2], 0))
+    x = torch.randn(3, 5, 2)
+    out = net(x)
+    for k in range(3):
+        ref = nn.Sequential(nn.Linear(2, 8), nn.ReLU(), nn.Linear(8, 8), nn.ReLU(),
+                            nn.Linear(8, 4))
+        with torch.no_grad():
+            for lin, layer in zip([ref[0], ref[2], ref[4]], net.layers):
+                lin.weight.copy_(layer.weight[k].T)
+                lin.bias.copy_(layer.bias[k, 0])
+        torch.testing.assert_close(out[k], ref(x[k]))
+
+
+def test_members_depend_only_on_their_seed():
+    a = EnsembleMLP([2, 8, 4], seed_generators([3, 7], 0))
+    b = EnsembleMLP([2, 8, 4], seed_generators([7], 0))
+    torch.testing.assert_close(a.layers[0].weight[1], b.layers[0].weight[0])
+    assert not torch.equal(a.layers[0].weight[0], a.layers[0].weight[1])
+
+
+def test_noisy_linear_noise_shapes_and_reset():
+    layer = EnsembleNoisyLinear(3, 2, seed_generators([0, 1], 0), sigma0=0.5)
+    assert layer.weight_mu.shape == (2, 3, 2) and layer.weight_sigma.shape == (2, 3, 2)
+    assert layer.noise_dim == 5
+    assert torch.all(layer.weight_sigma == 0.5 / np.sqrt(3))
+    x = torch.randn(2, 4, 3)
+    mean_out = torch.baddbmm(layer.bias_mu, x, layer.weight_mu)
+    torch.testing.assert_close(layer(x), mean_out)  # zero noise until set
+    raw = torch.randn(2, 5)
+    layer.set_noise(raw)
+    assert layer.eps_in.shape == (2, 3) and layer.eps_out.shape == (2, 2)
+    torch.testing.assert_close(layer.eps_in, factorised_noise(raw[:, :3]))
+    w = layer.weight_mu + layer.weight_sigma * (layer.eps_in[:, :, None] * layer.eps_out[:, None])
+    b = layer.bias_mu + layer.bias_sigma * layer.eps_out[:, None]
+    torch.testing.assert_close(layer(x), torch.baddbmm(b, x, w))
+    layer.set_noise(torch.randn(2, 5))
+    assert not torch.allclose(layer(x), torch.baddbmm(b, x, w))  # new noise, new output
+
+
+def test_factorised_noise_by_hand():
+    assert factorised_noise(torch.tensor([-4.0, 0.0, 9.0])).tolist() == [-2.0, 0.0, 3.0]
+
+
+def _batch(e: int, b: int = 16, seed: int = 0) -> dict[str, torch.Tensor]:
+    g = torch.Generator().manual_seed(seed)
+    return {
+        "obs": torch.rand(e, b, 2, generator=g) * 2 - 1,
+        "next_obs": torch.rand(e, b, 2, generator=g) * 2 - 1,
+        "actions": torch.randint(0, 4, (e, b), generator=g),
+        "rewards": (torch.rand(e, b, generator=g) < 0.2).float(),
+        "terminated": (torch.rand(e, b, generator=g) < 0.2).float(),
+        "q_prior": torch.randn(e, b, 4, generator=g) * 0.3,
+    }
+
+
+@pytest.mark.parametrize("method", ["dqn", "noisy-dqn", "div-dqn", "div-dqn-linear"])
+def test_ensemble_update_equals_single_network_updates(method):
+    seeds = [0, 1, 2, 3]
+    cfg = DQNConfig(method=method, delta=0.0)
+    ensemble = DQNLearner(cfg, seeds, 2, 4)
+    singles = [DQNLearner(cfg, [s], 2, 4) for s in seeds]
+    noise_dim = ensemble.online.noise_dim
+    for step in range(3):
+        batch = _batch(len(seeds), seed=step)
+        noise = (np.random.default_rng(step).standard_normal((len(seeds), 3, noise_dim))
+                 .astype(np.float32) if cfg.noisy else None)
+        ensemble.update(batch, step, noise)
+        for k, single in enumerate(singles):
+            single.update({key: v[k : k + 1] for key, v in batch.items()}, step,
+                          None if noise is None else noise[k : k + 1])
+    for k, single in enumerate(singles):
+        for (name, p_e), p_s in zip(ensemble.online.named_parameters(),
+                                    single.online.parameters()):
+            torch.testing.assert_close(p_e[k : k + 1], p_s, atol=1e-5, rtol=0, msg=name)
+        np.testing.assert_allclose(ensemble.alpha[k], single.alpha[0], rtol=1e-6)
+    if cfg.diversity == "distance":
+        assert not np.allclose(ensemble.alpha, cfg.alpha_init)

@@ -1,0 +1,36 @@
+import json
+
+import numpy as np
+import pytest
+
+from divrepro import runs
+from divrepro.errors import UserError
+from divrepro.gridworld import run_cell
+
+
+def test_run_contract_skip_and_refuse(tmp_path):
+    out = run_cell(tmp_path, "sparse", 6, "dqn", [0, 1], "smoke", steps=300)
+    assert [o.status for o in out] == ["trained", "trained"]
+    d = tmp_path / "gridworld" / "sparse-6" / "dqn" / "seed-1"
+    cfg = json.loads((d / "config.json").read_text())
+    assert cfg["run"]["seed"] == 1 and cfg["run"]["budget"] == "smoke"
+    assert cfg["run"]["agent"]["total_steps"] == 300
+    assert {"versions", "git_commit", "created"} <= set(cfg["meta"])
+    visits = np.load(d / "visits.npy")
+    assert visits.dtype == np.int64 and visits.shape == (6, 6) and visits.sum() > 300
+    header = (d / "progress.csv").read_text().splitlines()[0].split(",")
+    assert header == list(runs.PROGRESS_COLUMNS)
+
+    before = (d / "progress.csv").read_bytes()
+    again = run_cell(tmp_path, "sparse", 6, "dqn", [0, 1], "smoke", steps=300)
+    assert [o.status for o in again] == ["skipped", "skipped"]
+    assert (d / "progress.csv").read_bytes() == before
+
+    with pytest.raises(UserError, match="different configuration"):
+        run_cell(tmp_path, "sparse", 6, "dqn", [1], "smoke", steps=400)
+    assert (d / "progress.csv").read_bytes() == before
+
+
+def test_atomic_write_leaves_no_temporaries(tmp_path):
+    runs.atomic_write_json(tmp_path / "a.json", {"x": 1})
+    assert [p.name for p in tmp_path.iterdir()] == ["a.json"]
