@@ -186,6 +186,53 @@ def report(
     console.print(f"wrote {len(written)} files to {out}/ (open {out / 'index.html'})")
 
 
+bench_app = typer.Typer(help="Throughput benchmarks (env steps per second).",
+                        no_args_is_help=True)
+app.add_typer(bench_app, name="bench")
+
+
+@bench_app.command("gridworld")
+def bench_gridworld(
+    method: Annotated[list[str] | None, typer.Option(
+        help="Methods to time; repeatable. [default: dqn, noisy-dqn, div-dqn]")] = None,
+    seeds: Annotated[list[int] | None, typer.Option(
+        help="Seed counts to batch; repeatable. [default: 1, 4, 8, 16]")] = None,
+    size: Annotated[int, typer.Option(help="Grid side length.")] = 50,
+    steps: Annotated[int, typer.Option(help="Timed steps per measurement.")] = 3000,
+    warmup: Annotated[int, typer.Option(help="Untimed steps before learning starts.")] = 500,
+    sb3: Annotated[bool, typer.Option(
+        help="Also time Stable-Baselines3's DQN (needs the 'bench' extra).")] = True,
+) -> None:
+    """Env steps/s of each method batched over 1, 4, 8 and 16 seeds, beside SB3's DQN."""
+    from divrepro.bench import run_gridworld_bench
+    from divrepro.dqn import METHODS
+    from divrepro.presets import GRIDWORLD_METHODS
+
+    methods = method or list(GRIDWORLD_METHODS)
+    for m in methods:
+        if m not in METHODS:
+            raise UserError(f"unknown --method {m!r}; choose from {', '.join(METHODS)}")
+    counts = seeds or [1, 4, 8, 16]
+    if min(counts) < 1 or size < 2 or steps < 1 or warmup < 32:
+        raise UserError("--seeds and --steps must be positive, --size >= 2, --warmup >= 32")
+    with console.status("timing (this trains for real)..."):
+        rows, machine = run_gridworld_bench(methods, counts, size, steps, warmup, sb3)
+    single = {r.name: r.total_steps_per_s for r in rows if r.seeds == 1}
+    table = Table(title="Gridworld training throughput ("
+                  + ", ".join(f"{k} {v}" for k, v in machine.items()) + ")")
+    for col in ("implementation", "seeds", "steps/s per seed", "steps/s summed over seeds",
+                "x own 1-seed"):
+        table.add_column(col, justify="right")
+    for r in rows:
+        base = single.get(r.name)
+        table.add_row(r.name, str(r.seeds), f"{r.lockstep_steps_per_s:,.0f}",
+                      f"{r.total_steps_per_s:,.0f}",
+                      f"{r.total_steps_per_s / base:.1f}" if base else "-")
+    Console().print(table)
+    if sb3 and not any(r.name.startswith("stable") for r in rows):
+        console.print("stable-baselines3 is not installed: pip install -e '.[bench]'")
+
+
 def main() -> None:
     """Entry point: every user error is one line on stderr and a non-zero exit."""
     try:

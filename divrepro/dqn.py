@@ -56,9 +56,9 @@ class DQNConfig:
     noisy_sigma0: float = 0.5
     alpha_init: float = 1.0
     alpha_min: float = 1e-3
-    alpha_max: float = 10.0
-    delta: float = 0.05
-    clip_c: float = 0.5
+    alpha_max: float = 100.0
+    delta: float = 1e-5
+    clip_c: float = 1e-3
     alpha_decay_fraction: float = 1.0
 
     def __post_init__(self) -> None:

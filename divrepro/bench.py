@@ -1,0 +1,104 @@
+"""Throughput benchmarks (``divrepro bench``): env steps per second, never a timed test.
+
+Every measurement trains for real (updates every step, batch 32, 64-64 MLP) on the sparse
+gridworld; learning starts after ``warmup`` steps and only the steps after it are timed.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from divrepro.dqn import DQNConfig, train_dqn
+from divrepro.envs.gridworld import VecGridworld
+from divrepro.gridworld import encode_coordinates
+
+
+@dataclass
+class BenchRow:
+    name: str
+    seeds: int
+    lockstep_steps_per_s: float  # env steps per second of each seed
+
+    @property
+    def total_steps_per_s(self) -> float:
+        """Env steps per second summed over the seeds trained together."""
+        return self.lockstep_steps_per_s * self.seeds
+
+
+def time_divrepro(method: str, n_seeds: int, size: int, steps: int, warmup: int) -> BenchRow:
+    """Time ``steps`` training steps after ``warmup`` untimed ones, for ``n_seeds`` batched."""
+    torch.set_num_threads(1)
+    marks: list[float] = []
+    cfg = DQNConfig(method=method, total_steps=warmup + steps, learning_starts=warmup)
+    env = VecGridworld(n_seeds, size, "sparse")
+
+    def on_steps(_k: int) -> None:
+        marks.append(time.perf_counter())
+
+    train_dqn(cfg, env, list(range(n_seeds)), encode_coordinates(size), 2, 4,
+              on_steps=on_steps, report_every=warmup)
+    elapsed = marks[-1] - marks[0]  # from the end of warm-up to the last step
+    return BenchRow(f"divrepro {method}", n_seeds, steps / elapsed)
+
+
+def time_sb3_dqn(size: int, steps: int, warmup: int) -> BenchRow | None:
+    """Stable-Baselines3's DQN on the same grid, network, batch and update ratio (if installed)."""
+    try:
+        from stable_baselines3 import DQN
+        from stable_baselines3.common.callbacks import BaseCallback
+    except ImportError:
+        return None
+    import gymnasium as gym
+
+    from divrepro.envs.gridworld import GridworldEnv
+
+    class Scaled(gym.ObservationWrapper):
+        def __init__(self, env: gym.Env) -> None:
+            super().__init__(env)
+            self.observation_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+
+        def observation(self, obs: np.ndarray) -> np.ndarray:
+            return encode_coordinates(size)(obs)
+
+    class Clock(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.start: float | None = None
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps == warmup:
+                self.start = time.perf_counter()
+            return True
+
+    torch.set_num_threads(1)
+    env = gym.wrappers.TimeLimit(Scaled(GridworldEnv(size, "sparse")), 4 * size)
+    model = DQN("MlpPolicy", env, learning_rate=5e-4, buffer_size=50_000, batch_size=32,
+                learning_starts=warmup, train_freq=1, gradient_steps=1, target_update_interval=500,
+                policy_kwargs={"net_arch": [64, 64]}, device="cpu", seed=0, verbose=0)
+    clock = Clock()
+    model.learn(warmup + steps, callback=clock)
+    assert clock.start is not None
+    return BenchRow("stable-baselines3 DQN", 1, steps / (time.perf_counter() - clock.start))
+
+
+def run_gridworld_bench(
+    methods: list[str], seed_counts: list[int], size: int, steps: int, warmup: int,
+    with_sb3: bool,
+) -> tuple[list[BenchRow], dict[str, str]]:
+    rows = []
+    for method in methods:
+        for n in seed_counts:
+            rows.append(time_divrepro(method, n, size, steps, warmup))
+    if with_sb3:
+        sb3 = time_sb3_dqn(size, steps, warmup)
+        if sb3 is not None:
+            rows.append(sb3)
+    machine = {"cpus": str(os.cpu_count()), "torch": torch.__version__,
+               "torch_threads": "1", "grid": f"sparse {size}x{size}",
+               "timed_steps": str(steps), "warmup_steps": str(warmup)}
+    return rows, machine
