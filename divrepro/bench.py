@@ -23,6 +23,7 @@ class BenchRow:
     name: str
     seeds: int
     lockstep_steps_per_s: float  # env steps per second of each seed
+    threads: int = 1
 
     @property
     def total_steps_per_s(self) -> float:
@@ -30,9 +31,11 @@ class BenchRow:
         return self.lockstep_steps_per_s * self.seeds
 
 
-def time_divrepro(method: str, n_seeds: int, size: int, steps: int, warmup: int) -> BenchRow:
+def time_divrepro(
+    method: str, n_seeds: int, size: int, steps: int, warmup: int, threads: int = 1
+) -> BenchRow:
     """Time ``steps`` training steps after ``warmup`` untimed ones, for ``n_seeds`` batched."""
-    torch.set_num_threads(1)
+    torch.set_num_threads(threads)
     marks: list[float] = []
     cfg = DQNConfig(method=method, total_steps=warmup + steps, learning_starts=warmup)
     env = VecGridworld(n_seeds, size, "sparse")
@@ -43,10 +46,10 @@ def time_divrepro(method: str, n_seeds: int, size: int, steps: int, warmup: int)
     train_dqn(cfg, env, list(range(n_seeds)), encode_coordinates(size), 2, 4,
               on_steps=on_steps, report_every=warmup)
     elapsed = marks[-1] - marks[0]  # from the end of warm-up to the last step
-    return BenchRow(f"divrepro {method}", n_seeds, steps / elapsed)
+    return BenchRow(f"divrepro {method}", n_seeds, steps / elapsed, threads)
 
 
-def time_sb3_dqn(size: int, steps: int, warmup: int) -> BenchRow | None:
+def time_sb3_dqn(size: int, steps: int, warmup: int, threads: int = 1) -> BenchRow | None:
     """Stable-Baselines3's DQN on the same grid, network, batch and update ratio (if installed)."""
     try:
         from stable_baselines3 import DQN
@@ -75,7 +78,7 @@ def time_sb3_dqn(size: int, steps: int, warmup: int) -> BenchRow | None:
                 self.start = time.perf_counter()
             return True
 
-    torch.set_num_threads(1)
+    torch.set_num_threads(threads)
     env = gym.wrappers.TimeLimit(Scaled(GridworldEnv(size, "sparse")), 4 * size)
     model = DQN("MlpPolicy", env, learning_rate=5e-4, buffer_size=50_000, batch_size=32,
                 learning_starts=warmup, train_freq=1, gradient_steps=1, target_update_interval=500,
@@ -83,22 +86,24 @@ def time_sb3_dqn(size: int, steps: int, warmup: int) -> BenchRow | None:
     clock = Clock()
     model.learn(warmup + steps, callback=clock)
     assert clock.start is not None
-    return BenchRow("stable-baselines3 DQN", 1, steps / (time.perf_counter() - clock.start))
+    return BenchRow("stable-baselines3 DQN", 1, steps / (time.perf_counter() - clock.start),
+                    threads)
 
 
 def run_gridworld_bench(
     methods: list[str], seed_counts: list[int], size: int, steps: int, warmup: int,
-    with_sb3: bool,
+    with_sb3: bool, threads: list[int],
 ) -> tuple[list[BenchRow], dict[str, str]]:
     rows = []
-    for method in methods:
-        for n in seed_counts:
-            rows.append(time_divrepro(method, n, size, steps, warmup))
-    if with_sb3:
-        sb3 = time_sb3_dqn(size, steps, warmup)
-        if sb3 is not None:
-            rows.append(sb3)
+    for t in threads:
+        for method in methods:
+            for n in seed_counts:
+                rows.append(time_divrepro(method, n, size, steps, warmup, t))
+        if with_sb3:
+            sb3 = time_sb3_dqn(size, steps, warmup, t)
+            if sb3 is not None:
+                rows.append(sb3)
     machine = {"cpus": str(os.cpu_count()), "torch": torch.__version__,
-               "torch_threads": "1", "grid": f"sparse {size}x{size}",
+               "grid": f"sparse {size}x{size}",
                "timed_steps": str(steps), "warmup_steps": str(warmup)}
     return rows, machine

@@ -202,6 +202,8 @@ def bench_gridworld(
     warmup: Annotated[int, typer.Option(help="Untimed steps before learning starts.")] = 500,
     sb3: Annotated[bool, typer.Option(
         help="Also time Stable-Baselines3's DQN (needs the 'bench' extra).")] = True,
+    threads: Annotated[list[int] | None, typer.Option(
+        help="torch intra-op threads; repeatable. [default: 1]")] = None,
 ) -> None:
     """Env steps/s of each method batched over 1, 4, 8 and 16 seeds, beside SB3's DQN."""
     from divrepro.bench import run_gridworld_bench
@@ -216,18 +218,21 @@ def bench_gridworld(
     if min(counts) < 1 or size < 2 or steps < 1 or warmup < 32:
         raise UserError("--seeds and --steps must be positive, --size >= 2, --warmup >= 32")
     with console.status("timing (this trains for real)..."):
-        rows, machine = run_gridworld_bench(methods, counts, size, steps, warmup, sb3)
-    single = {r.name: r.total_steps_per_s for r in rows if r.seeds == 1}
+        rows, machine = run_gridworld_bench(methods, counts, size, steps, warmup, sb3,
+                                            threads or [1])
+    single = {(r.name, r.threads): r.total_steps_per_s for r in rows if r.seeds == 1}
+    sb3_rate = {r.threads: r.total_steps_per_s for r in rows if r.name.startswith("stable")}
     table = Table(title="Gridworld training throughput ("
                   + ", ".join(f"{k} {v}" for k, v in machine.items()) + ")")
-    for col in ("implementation", "seeds", "steps/s per seed", "steps/s summed over seeds",
-                "x own 1-seed"):
+    for col in ("implementation", "threads", "seeds", "steps/s of each seed",
+                "steps/s summed over seeds", "x own 1-seed", "x SB3"):
         table.add_column(col, justify="right")
     for r in rows:
-        base = single.get(r.name)
-        table.add_row(r.name, str(r.seeds), f"{r.lockstep_steps_per_s:,.0f}",
+        base, ref = single.get((r.name, r.threads)), sb3_rate.get(r.threads)
+        table.add_row(r.name, str(r.threads), str(r.seeds), f"{r.lockstep_steps_per_s:,.0f}",
                       f"{r.total_steps_per_s:,.0f}",
-                      f"{r.total_steps_per_s / base:.1f}" if base else "-")
+                      f"{r.total_steps_per_s / base:.1f}" if base else "-",
+                      f"{r.total_steps_per_s / ref:.1f}" if ref else "-")
     Console().print(table)
     if sb3 and not any(r.name.startswith("stable") for r in rows):
         console.print("stable-baselines3 is not installed: pip install -e '.[bench]'")

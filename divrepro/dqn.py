@@ -31,6 +31,7 @@ from divrepro.diversity import (
     softmax_policy_kl,
 )
 from divrepro.nets import EnsembleMLP, seed_generators
+from divrepro.optim import LeanAdam
 from divrepro.replay import EnsembleReplay
 
 METHODS = ("dqn", "noisy-dqn", "div-dqn", "div-dqn-linear")
@@ -124,7 +125,7 @@ class DQNLearner:
         self.target = EnsembleMLP(sizes, gens, noisy=cfg.noisy, sigma0=cfg.noisy_sigma0)
         self.target.load_state_dict(self.online.state_dict())
         self.target.requires_grad_(False)
-        self.optimizer = torch.optim.Adam(self.online.parameters(), lr=cfg.lr, fused=True)
+        self.optimizer = LeanAdam(list(self.online.parameters()), lr=cfg.lr)
         self.alpha = np.full(self.n, cfg.alpha_init if cfg.diversity else 0.0)
         self.last_distance = np.full(self.n, np.nan)
 
@@ -156,7 +157,7 @@ class DQNLearner:
             mean_distance = distance.detach().mean(dim=-1).numpy().astype(np.float64)
             self.last_distance = mean_distance
             self.alpha = self.next_alpha(mean_distance, step)
-        self.optimizer.zero_grad(set_to_none=True)
+        self.optimizer.zero_grad()
         loss.sum().backward()
         self.optimizer.step()
 

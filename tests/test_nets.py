@@ -90,3 +90,22 @@ def test_ensemble_update_equals_single_network_updates(method):
         np.testing.assert_allclose(ensemble.alpha[k], single.alpha[0], rtol=1e-6)
     if cfg.diversity == "distance":
         assert not np.allclose(ensemble.alpha, cfg.alpha_init)
+
+
+def test_lean_adam_matches_torch_adam():
+    from divrepro.optim import LeanAdam
+
+    torch.manual_seed(0)
+    a = nn.Linear(3, 2)
+    b = nn.Linear(3, 2)
+    b.load_state_dict(a.state_dict())
+    opt_a = torch.optim.Adam(a.parameters(), lr=1e-2)
+    opt_b = LeanAdam(list(b.parameters()), lr=1e-2)
+    for _ in range(5):
+        x = torch.randn(4, 3)
+        for net, opt in ((a, opt_a), (b, opt_b)):
+            opt.zero_grad()
+            (net(x) ** 2).sum().backward()
+            opt.step()
+    for pa, pb in zip(a.parameters(), b.parameters()):
+        torch.testing.assert_close(pa, pb)
