@@ -178,12 +178,28 @@ def gridworld(
 def report(
     runs_dir: Annotated[Path, typer.Option(help="Runs directory to read.")] = Path("runs"),
     out: Annotated[Path, typer.Option(help="Report directory to write.")] = Path("report"),
+    pages: Annotated[bool, typer.Option(
+        help="Also write index.html and README.md (--no-pages: only tables/ and figures/).")
+    ] = True,
 ) -> None:
     """Render Table 1, Fig. 2 heatmaps and learning curves from the runs found."""
     from divrepro.report.build import build_report
 
-    written = build_report(runs_dir, out)
-    console.print(f"wrote {len(written)} files to {out}/ (open {out / 'index.html'})")
+    written = build_report(runs_dir, out, pages)
+    where = f" (open {out / 'index.html'})" if pages else ""
+    console.print(f"wrote {len(written)} files to {out}/{where}")
+
+
+@app.command()
+def export(
+    runs_dir: Annotated[Path, typer.Option(help="Runs directory to read.")] = Path("runs"),
+    out: Annotated[Path, typer.Option(help="Where the compact copy goes.")] = Path("results"),
+) -> None:
+    """Copy finished runs in compact form (gzipped CSV, compressed visits) for committing."""
+    from divrepro.report.export import export_runs
+
+    n = export_runs(runs_dir, out)
+    console.print(f"exported {n} runs to {out}/")
 
 
 bench_app = typer.Typer(help="Throughput benchmarks (env steps per second).",
