@@ -22,7 +22,7 @@ from rich.table import Table
 from rich.text import Text
 
 from divrepro import __version__
-from divrepro.errors import UserError
+from divrepro.errors import Interrupted, UserError
 
 app = typer.Typer(
     help="Reproduce Hong et al. (NeurIPS 2018), Diversity-Driven Exploration for Deep RL.",
@@ -83,6 +83,52 @@ def resolve_seeds(seeds: int | None, seed: list[int] | None, default: int) -> li
     return list(range(n))
 
 
+def gridworld_selection(
+    size: list[int] | None, reward: str, method: list[str] | None, seeds: int | None,
+    seed: list[int] | None, budget: str, steps: int | None, runs_dir: Path,
+) -> tuple[list[int], list[str], list[str], list[int]]:
+    """Validate the gridworld filters; refuse conflicting run directories before any training.
+
+    Returns (sizes, rewards, methods, seeds).
+    """
+    from divrepro import gridworld as gw
+    from divrepro import runs
+    from divrepro.dqn import METHODS
+    from divrepro.envs.gridworld import REWARD_SETTINGS
+    from divrepro.presets import (
+        BUDGETS,
+        GRIDWORLD_DEFAULT_SEEDS,
+        GRIDWORLD_METHODS,
+        GRIDWORLD_SIZES,
+    )
+
+    sizes = size or list(GRIDWORLD_SIZES)
+    for s in sizes:
+        if s < 2:
+            raise UserError(f"--size must be an integer of at least 2, got {s}")
+    if reward != "both" and reward not in REWARD_SETTINGS:
+        raise UserError(f"unknown --reward {reward!r}; choose sparse, deceptive or both")
+    rewards = list(REWARD_SETTINGS) if reward == "both" else [reward]
+    methods = method or list(GRIDWORLD_METHODS)
+    for m in methods:
+        if m not in METHODS:
+            raise UserError(f"unknown --method {m!r}; choose from {', '.join(METHODS)}")
+    if budget not in BUDGETS:
+        raise UserError(f"unknown --budget {budget!r}; choose from {', '.join(BUDGETS)}")
+    if steps is not None and steps < 1:
+        raise UserError(f"--steps must be at least 1, got {steps}")
+    seed_list = resolve_seeds(seeds, seed, GRIDWORLD_DEFAULT_SEEDS)
+    runs.check_writable(runs_dir)
+    for r in rewards:
+        for s in sizes:
+            for m in methods:
+                cfg = gw.gridworld_config(m, budget, s, steps)
+                for k in seed_list:
+                    path = runs.seed_dir(runs_dir, gw.SECTION, gw.cell_name(r, s), m, k)
+                    runs.run_status(path, gw.run_spec(r, s, m, k, budget, cfg))
+    return sizes, rewards, methods, seed_list
+
+
 @app.command()
 def gridworld(
     size: Annotated[list[int] | None, typer.Option(
@@ -101,58 +147,35 @@ def gridworld(
     runs_dir: Annotated[Path, typer.Option(help="Where run directories go.")] = Path("runs"),
     batch: Annotated[bool, typer.Option(
         help="Train the seeds of a cell together as one ensemble.")] = True,
+    checkpoint_every: Annotated[int, typer.Option(
+        help="Checkpoint every N env steps; a rerun resumes from the last one.")] = 10_000,
 ) -> None:
     """Table 1 / Fig. 2: DQN, Noisy-DQN and Div-DQN on the huge gridworld (Sec. 4.2)."""
     from divrepro import gridworld as gw
-    from divrepro.dqn import METHODS
-    from divrepro.envs.gridworld import REWARD_SETTINGS
     from divrepro.paper import TABLE1
-    from divrepro.presets import (
-        BUDGETS,
-        GRIDWORLD_DEFAULT_SEEDS,
-        GRIDWORLD_METHODS,
-        GRIDWORLD_SIZES,
-        gridworld_steps,
-    )
-    from divrepro.runs import check_writable
+    from divrepro.presets import gridworld_steps
 
-    sizes = size or list(GRIDWORLD_SIZES)
-    for s in sizes:
-        if s < 2:
-            raise UserError(f"--size must be an integer of at least 2, got {s}")
-    rewards = list(REWARD_SETTINGS) if reward == "both" else [reward]
-    if reward != "both" and reward not in REWARD_SETTINGS:
-        raise UserError(f"unknown --reward {reward!r}; choose sparse, deceptive or both")
-    methods = method or list(GRIDWORLD_METHODS)
-    for m in methods:
-        if m not in METHODS:
-            raise UserError(f"unknown --method {m!r}; choose from {', '.join(METHODS)}")
-    if budget not in BUDGETS:
-        raise UserError(f"unknown --budget {budget!r}; choose from {', '.join(BUDGETS)}")
-    if steps is not None and steps < 1:
-        raise UserError(f"--steps must be at least 1, got {steps}")
-    seed_list = resolve_seeds(seeds, seed, GRIDWORLD_DEFAULT_SEEDS)
-    check_writable(runs_dir)
-
+    if checkpoint_every < 1:
+        raise UserError(f"--checkpoint-every must be at least 1, got {checkpoint_every}")
+    sizes, rewards, methods, seed_list = gridworld_selection(
+        size, reward, method, seeds, seed, budget, steps, runs_dir)
     cells = [(r, s, m) for r in rewards for s in sizes for m in methods]
-    # Check every cell's directories before training anything, so a conflict fails fast.
-    from divrepro import runs
-
-    for r, s, m in cells:
-        cfg = gw.gridworld_config(m, budget, s, steps)
-        for k in seed_list:
-            path = runs.seed_dir(runs_dir, gw.SECTION, gw.cell_name(r, s), m, k)
-            runs.run_status(path, gw.run_spec(r, s, m, k, budget, cfg))
 
     results: list[tuple[str, int, str, list[gw.SeedOutcome]]] = []
     with make_progress() as progress:
         for r, s, m in cells:
             per_seed = steps if steps is not None else gridworld_steps(budget, s)
             task = progress.add_task(f"{r}-{s} {m}", total=per_seed * len(seed_list))
-            outcomes = gw.run_cell(
-                runs_dir, r, s, m, seed_list, budget, steps, batch,
-                on_steps=lambda k, task=task: progress.advance(task, k),
-            )
+            try:
+                outcomes = gw.run_cell(
+                    runs_dir, r, s, m, seed_list, budget, steps, batch,
+                    on_steps=lambda k, task=task: progress.advance(task, k),
+                    checkpoint_every=checkpoint_every,
+                    log=lambda msg: progress.console.print(f"divrepro: {msg}"),
+                )
+            except KeyboardInterrupt as err:
+                raise Interrupted(f"{r}-{s} {m}: {err or 'stopped'}; "
+                                  "run the same command again to resume") from None
             progress.update(task, completed=per_seed * len(seed_list))
             skipped = [o.seed for o in outcomes if o.status == "skipped"]
             if skipped:
@@ -254,15 +277,87 @@ def bench_gridworld(
         console.print("stable-baselines3 is not installed: pip install -e '.[bench]'")
 
 
+sweep_app = typer.Typer(help="Run a whole section's grid: resumable, locked, parallel.",
+                        no_args_is_help=True)
+app.add_typer(sweep_app, name="sweep")
+
+
+@sweep_app.command("gridworld")
+def sweep_gridworld(
+    size: Annotated[list[int] | None, typer.Option(
+        help="Grid side length, repeatable. [default: 50, 100 and 200]")] = None,
+    reward: Annotated[str, typer.Option(help="sparse, deceptive or both.")] = "both",
+    method: Annotated[list[str] | None, typer.Option(
+        help="Repeatable. [default: dqn, noisy-dqn, div-dqn]")] = None,
+    seeds: Annotated[int | None, typer.Option(help="Run seeds 0..N-1. [default: 5]")] = None,
+    seed: Annotated[list[int] | None, typer.Option(help="Explicit seed; repeatable.")] = None,
+    budget: Annotated[str, typer.Option(help="Named budget: smoke or paper.")] = "paper",
+    steps: Annotated[int | None, typer.Option(help="Env steps per seed (overrides).")] = None,
+    runs_dir: Annotated[Path, typer.Option(help="Shared runs directory.")] = Path("runs"),
+    workers: Annotated[int, typer.Option(help="Cells trained at once.")] = 2,
+    launcher: Annotated[str, typer.Option(help="local (process pool) or ray.")] = "local",
+    address: Annotated[str | None, typer.Option(
+        help="Ray cluster address (ray launcher); default: start a local cluster.")] = None,
+    cpus_per_task: Annotated[float, typer.Option(help="Ray CPUs per cell.")] = 1.0,
+    gpus_per_task: Annotated[float, typer.Option(help="Ray GPUs per cell.")] = 0.0,
+    checkpoint_every: Annotated[int, typer.Option(
+        help="Checkpoint every N env steps.")] = 10_000,
+) -> None:
+    """Every cell of Table 1: finished runs skipped, partial ones resumed, in parallel."""
+    from divrepro.sweep import gridworld_tasks, run_local, run_ray
+
+    if launcher not in ("local", "ray"):
+        raise UserError(f"unknown --launcher {launcher!r}; choose local or ray")
+    if workers < 1 or checkpoint_every < 1:
+        raise UserError("--workers and --checkpoint-every must be at least 1")
+    sizes, rewards, methods, seed_list = gridworld_selection(
+        size, reward, method, seeds, seed, budget, steps, runs_dir)
+    tasks = gridworld_tasks(sizes, rewards, methods, seed_list, budget, steps,
+                            runs_dir.resolve(), checkpoint_every)
+
+    per_task = {t.name: 0 for t in tasks}
+    totals = {t.name: t.total_steps() for t in tasks}
+    with make_progress() as progress:
+        bar = progress.add_task(f"sweep gridworld ({len(tasks)} cells)", total=sum(totals.values()))
+
+        def report(kind: str, payload: object) -> None:
+            if kind == "steps":
+                name, k = payload  # type: ignore[misc]
+                per_task[name] += k
+            elif kind == "done":
+                task = payload["task"]  # type: ignore[index]
+                name = f"{task['reward']}-{task['size']} {task['method']}"
+                statuses = sorted({s for _, s, _ in payload["outcomes"]})  # type: ignore[index]
+                if "busy" not in statuses:
+                    per_task[name] = totals[name]
+                progress.console.print(f"{name}: {', '.join(statuses)}")
+            elif kind == "busy":
+                progress.console.print(f"waiting for cells another process holds: {payload}")
+            progress.update(bar, completed=sum(per_task.values()))
+
+        if launcher == "local":
+            results = run_local(tasks, workers, report)
+        else:
+            results = run_ray(tasks, address, workers, cpus_per_task, gpus_per_task, report)
+    trained = sum(s == "trained" for r in results for _, s, _ in r["outcomes"])
+    skipped = sum(s == "skipped" for r in results for _, s, _ in r["outcomes"])
+    console.print(f"sweep finished: {trained} runs trained, {skipped} already finished")
+
+
 def main() -> None:
     """Entry point: every user error is one line on stderr and a non-zero exit."""
     try:
         code = app(standalone_mode=False)
+    except Interrupted as err:
+        print(f"divrepro: interrupted: {err}", file=sys.stderr)
+        sys.exit(130)
     except UserError as err:
         print(f"divrepro: error: {err}", file=sys.stderr)
         sys.exit(2)
-    except KeyboardInterrupt:
-        print("divrepro: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as err:
+        detail = f" ({err})" if str(err) else ""
+        print(f"divrepro: interrupted{detail}; run the same command again to resume",
+              file=sys.stderr)
         sys.exit(130)
     except Exception as err:
         # Typer may vendor its own click, so recognise click's errors by shape, not class.

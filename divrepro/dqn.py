@@ -177,6 +177,187 @@ class DQNLearner:
 StepCallback = Callable[[int], None]
 
 
+class DQNTrainer:
+    """The training loop for E = len(seeds) envs at once, resumable from :meth:`state_dict`.
+
+    ``encode`` maps raw observations (E, ...) to float32 network inputs (E, obs_dim).
+    """
+
+    def __init__(
+        self,
+        cfg: DQNConfig,
+        env: VecEnv,
+        seeds: list[int],
+        encode: Callable[[np.ndarray], np.ndarray],
+        obs_dim: int,
+        n_actions: int,
+    ) -> None:
+        n = len(seeds)
+        if env.n != n:
+            raise ValueError(f"env has {env.n} copies but {n} seeds were given")
+        self.cfg, self.env, self.seeds, self.encode = cfg, env, seeds, encode
+        self.n_actions = n_actions
+        self.learner = DQNLearner(cfg, seeds, obs_dim, n_actions)
+        self.replay = EnsembleReplay(n, cfg.buffer_size, obs_dim, n_actions)
+        self.streams = {
+            "epsilon": rng.SeedStreams(seeds, rng.EPSILON, ()),
+            "action": rng.SeedStreams(seeds, rng.RANDOM_ACTION, ()),
+            "replay": rng.SeedStreams(seeds, rng.REPLAY, (cfg.batch_size,)),
+        }
+        if cfg.noisy:
+            self.streams["noise"] = rng.SeedStreams(
+                seeds, rng.NOISE, (3, self.learner.online.noise_dim), kind="normal")
+        self.rows: list[list[dict[str, Any]]] = [[] for _ in seeds]
+        self.ep_return = np.zeros(n)
+        self.ep_length = np.zeros(n, dtype=np.int64)
+        self.episodes = np.zeros(n, dtype=np.int64)
+        self.step = 0
+        self.elapsed = 0.0
+        self.obs = encode(env.reset())
+
+    def run(
+        self,
+        until: int | None = None,
+        on_steps: StepCallback | None = None,
+        report_every: int = 1000,
+        should_stop: Callable[[], bool] | None = None,
+    ) -> None:
+        """Train up to step ``until`` (default: the budget), or until ``should_stop()``.
+
+        ``on_steps(k)`` is called every ``report_every`` steps with the number of new steps.
+        """
+        cfg, learner, replay, env = self.cfg, self.learner, self.replay, self.env
+        end = cfg.total_steps if until is None else min(until, cfg.total_steps)
+        explore_steps = int(cfg.exploration_fraction * cfg.total_steps)
+        noise_draws = self.streams.get("noise")
+        started = time.perf_counter() - self.elapsed
+        reported = self.step
+        obs = self.obs
+        epsilon = 0.0
+        for step in range(self.step, end):
+            noise = noise_draws.next() if noise_draws is not None else None
+            q = learner.q_values(obs, None if noise is None else noise[:, 0])
+            actions = q.argmax(axis=1)
+            if not cfg.noisy:
+                epsilon = linear_schedule(step, cfg.eps_start, cfg.eps_final, explore_steps)
+                explore = self.streams["epsilon"].next() < epsilon
+                random_actions = (self.streams["action"].next() * self.n_actions).astype(np.int64)
+                actions = np.where(explore, random_actions, actions)
+            raw_next, reward, terminated, truncated, raw_obs = env.step(actions)
+            replay.add(obs, actions, reward, self.encode(raw_next), terminated, q)
+            obs = self.encode(raw_obs)
+
+            self.ep_return += reward
+            self.ep_length += 1
+            done = terminated | truncated
+            if done.any():
+                self._log_episodes(step, done, terminated, reward, epsilon,
+                                   time.perf_counter() - started)
+
+            if step >= cfg.learning_starts and step % cfg.train_freq == 0:
+                batch = replay.sample(self.streams["replay"].next())
+                learner.update(batch, step, noise)
+            if step % cfg.target_update == 0:
+                learner.sync_target()
+            self.step = step + 1
+            if on_steps is not None and self.step % report_every == 0:
+                on_steps(self.step - reported)
+                reported = self.step
+            if should_stop is not None and should_stop():
+                break
+        self.obs = obs
+        self.elapsed = time.perf_counter() - started
+        if on_steps is not None and self.step > reported:
+            on_steps(self.step - reported)
+
+    @property
+    def finished(self) -> bool:
+        return self.step >= self.cfg.total_steps
+
+    def _log_episodes(
+        self, step: int, done: np.ndarray, terminated: np.ndarray, reward: np.ndarray,
+        epsilon: float, wall: float,
+    ) -> None:
+        cfg, learner = self.cfg, self.learner
+        for k in np.flatnonzero(done):
+            self.episodes[k] += 1
+            self.rows[k].append({
+                "step": step + 1,
+                "episode": int(self.episodes[k]),
+                "return": float(self.ep_return[k]),
+                "length": int(self.ep_length[k]),
+                "success": int(bool(terminated[k]) and reward[k] >= 1.0),
+                "epsilon": None if cfg.noisy else round(epsilon, 6),
+                "alpha": float(learner.alpha[k]) if cfg.diversity else None,
+                "distance": float(learner.last_distance[k]) if cfg.diversity else None,
+                "wall_time": round(wall, 3),
+            })
+        self.ep_return[done] = 0.0
+        self.ep_length[done] = 0
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to continue bit-identically: {"shared": ..., "per_seed": ...}.
+
+        Every ``per_seed`` value has the seeds on its first axis (arrays, tensors, lists), so a
+        checkpoint can be split into one file per seed and merged again (see checkpoint.py).
+        """
+        learner, env = self.learner, self.env
+        replay = self.replay.state()
+        per_seed: dict[str, Any] = {
+            "online": dict(learner.online.state_dict()),
+            "target": dict(learner.target.state_dict()),
+            "exp_avgs": list(learner.optimizer.exp_avgs),
+            "exp_avg_sqs": list(learner.optimizer.exp_avg_sqs),
+            "alpha": learner.alpha.copy(),
+            "last_distance": learner.last_distance.copy(),
+            "replay": {k: v for k, v in replay.items() if isinstance(v, np.ndarray)},
+            "env": env.state(),
+            "obs": self.obs.copy(),
+            "ep_return": self.ep_return.copy(),
+            "ep_length": self.ep_length.copy(),
+            "episodes": self.episodes.copy(),
+            "rows": [list(r) for r in self.rows],
+            "streams": {},
+        }
+        shared: dict[str, Any] = {
+            "step": self.step, "elapsed": self.elapsed, "seeds": list(self.seeds),
+            "adam_steps": [t.clone() for t in learner.optimizer.steps],
+            "replay_ptr": replay["ptr"], "replay_size": replay["size"], "stream_pos": {},
+        }
+        for name, stream in self.streams.items():
+            st = stream.state()
+            per_seed["streams"][name] = {"rngs": st["rngs"], "buf": st["buf"]}
+            shared["stream_pos"][name] = st["pos"]
+        return {"shared": shared, "per_seed": per_seed}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        shared, per_seed = state["shared"], state["per_seed"]
+        if list(shared["seeds"]) != list(self.seeds):
+            raise ValueError(f"checkpoint holds seeds {shared['seeds']}, not {self.seeds}")
+        learner = self.learner
+        learner.online.load_state_dict(per_seed["online"])
+        learner.target.load_state_dict(per_seed["target"])
+        learner.optimizer.load_state_dict({"exp_avgs": per_seed["exp_avgs"],
+                                           "exp_avg_sqs": per_seed["exp_avg_sqs"],
+                                           "steps": shared["adam_steps"]})
+        learner.alpha = np.array(per_seed["alpha"], dtype=np.float64)
+        learner.last_distance = np.array(per_seed["last_distance"], dtype=np.float64)
+        self.replay.load_state({**per_seed["replay"], "ptr": shared["replay_ptr"],
+                                "size": shared["replay_size"]})
+        self.env.load_state(per_seed["env"])
+        self.obs = np.array(per_seed["obs"])
+        self.ep_return = np.array(per_seed["ep_return"])
+        self.ep_length = np.array(per_seed["ep_length"])
+        self.episodes = np.array(per_seed["episodes"])
+        self.rows = [list(r) for r in per_seed["rows"]]
+        for name, stream in self.streams.items():
+            st = per_seed["streams"][name]
+            stream.load_state({"rngs": st["rngs"], "buf": st["buf"],
+                               "pos": shared["stream_pos"][name]})
+        self.step = int(shared["step"])
+        self.elapsed = float(shared["elapsed"])
+
+
 def train_dqn(
     cfg: DQNConfig,
     env: VecEnv,
@@ -187,78 +368,7 @@ def train_dqn(
     on_steps: StepCallback | None = None,
     report_every: int = 1000,
 ) -> list[list[dict[str, Any]]]:
-    """Train one DQN variant on E = len(seeds) envs at once; returns progress rows per seed.
-
-    ``encode`` maps raw observations (E, ...) to float32 network inputs (E, obs_dim).
-    ``on_steps(k)`` is called every ``report_every`` steps with the number of new steps.
-    """
-    n = len(seeds)
-    if env.n != n:
-        raise ValueError(f"env has {env.n} copies but {n} seeds were given")
-    learner = DQNLearner(cfg, seeds, obs_dim, n_actions)
-    replay = EnsembleReplay(n, cfg.buffer_size, obs_dim, n_actions)
-    eps_draws = rng.SeedStreams(seeds, rng.EPSILON, ())
-    action_draws = rng.SeedStreams(seeds, rng.RANDOM_ACTION, ())
-    replay_draws = rng.SeedStreams(seeds, rng.REPLAY, (cfg.batch_size,))
-    noise_draws = (
-        rng.SeedStreams(seeds, rng.NOISE, (3, learner.online.noise_dim), kind="normal")
-        if cfg.noisy
-        else None
-    )
-    rows: list[list[dict[str, Any]]] = [[] for _ in seeds]
-    ep_return = np.zeros(n)
-    ep_length = np.zeros(n, dtype=np.int64)
-    episodes = np.zeros(n, dtype=np.int64)
-    start_time = time.perf_counter()
-    explore_steps = int(cfg.exploration_fraction * cfg.total_steps)
-
-    obs = encode(env.reset())
-    for step in range(cfg.total_steps):
-        noise = noise_draws.next() if noise_draws is not None else None
-        q = learner.q_values(obs, None if noise is None else noise[:, 0])
-        actions = q.argmax(axis=1)
-        if not cfg.noisy:
-            epsilon = linear_schedule(step, cfg.eps_start, cfg.eps_final, explore_steps)
-            explore = eps_draws.next() < epsilon
-            random_actions = (action_draws.next() * n_actions).astype(np.int64)
-            actions = np.where(explore, random_actions, actions)
-        raw_next, reward, terminated, truncated, raw_obs = env.step(actions)
-        next_obs = encode(raw_next)
-        replay.add(obs, actions, reward, next_obs, terminated, q)
-        obs = encode(raw_obs)
-
-        ep_return += reward
-        ep_length += 1
-        done = terminated | truncated
-        if done.any():
-            wall = time.perf_counter() - start_time
-            for k in np.flatnonzero(done):
-                episodes[k] += 1
-                rows[k].append(
-                    {
-                        "step": step + 1,
-                        "episode": int(episodes[k]),
-                        "return": float(ep_return[k]),
-                        "length": int(ep_length[k]),
-                        "success": int(bool(terminated[k]) and reward[k] >= 1.0),
-                        "epsilon": None if cfg.noisy else round(epsilon, 6),
-                        "alpha": float(learner.alpha[k]) if cfg.diversity else None,
-                        "distance": (
-                            float(learner.last_distance[k]) if cfg.diversity else None
-                        ),
-                        "wall_time": round(wall, 3),
-                    }
-                )
-            ep_return[done] = 0.0
-            ep_length[done] = 0
-
-        if step >= cfg.learning_starts and step % cfg.train_freq == 0:
-            batch = replay.sample(replay_draws.next())
-            learner.update(batch, step, noise)
-        if step % cfg.target_update == 0:
-            learner.sync_target()
-        if on_steps is not None and (step + 1) % report_every == 0:
-            on_steps(report_every)
-    if on_steps is not None:
-        on_steps(cfg.total_steps % report_every)
-    return rows
+    """Train one DQN variant on E = len(seeds) envs at once; returns progress rows per seed."""
+    trainer = DQNTrainer(cfg, env, seeds, encode, obs_dim, n_actions)
+    trainer.run(on_steps=on_steps, report_every=report_every)
+    return trainer.rows

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
-import time
+import json
+import signal
+import sys
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -11,12 +14,13 @@ from typing import Any
 import numpy as np
 import torch
 
-from divrepro import runs
-from divrepro.dqn import DQNConfig, train_dqn
+from divrepro import checkpoint, locks, runs
+from divrepro.dqn import DQNConfig, DQNTrainer
 from divrepro.envs.gridworld import VecGridworld, default_max_steps
 from divrepro.presets import gridworld_config
 
 SECTION = "gridworld"
+DEFAULT_CHECKPOINT_EVERY = 10_000
 
 
 def cell_name(reward: str, size: int) -> str:
@@ -51,9 +55,13 @@ def run_spec(
 @dataclass
 class SeedOutcome:
     seed: int
-    status: str  # "trained" or "skipped"
+    status: str  # "trained", "skipped" (already finished) or "busy" (locked by another process)
     last10: float | None
     path: Path
+
+
+def _stderr(msg: str) -> None:
+    print(f"divrepro: {msg}", file=sys.stderr, flush=True)
 
 
 def run_cell(
@@ -66,29 +74,63 @@ def run_cell(
     steps: int | None = None,
     batch: bool = True,
     on_steps: Callable[[int], None] | None = None,
+    checkpoint_every: int = DEFAULT_CHECKPOINT_EVERY,
+    wait_for_lock: bool = True,
+    log: Callable[[str], None] = _stderr,
 ) -> list[SeedOutcome]:
     """Train the unfinished seeds of one cell (together when ``batch``) and write their runs.
 
     Finished runs are skipped; a directory with a different config raises UserError before
-    anything is trained. ``on_steps(k)`` reports progress in env steps (summed over seeds).
+    anything is trained; a partial run resumes from its checkpoint. Runs locked by another
+    process are waited for (``wait_for_lock``) or reported "busy". ``on_steps(k)`` reports
+    progress in env steps summed over seeds.
     """
     cfg = gridworld_config(method, budget, size, steps)
     cell = cell_name(reward, size)
-    todo: list[int] = []
+    specs = {s: run_spec(reward, size, method, s, budget, cfg) for s in seeds}
+    paths = {s: runs.seed_dir(runs_dir, SECTION, cell, method, s) for s in seeds}
     outcomes: dict[int, SeedOutcome] = {}
-    for seed in seeds:
-        path = runs.seed_dir(runs_dir, SECTION, cell, method, seed)
-        status = runs.run_status(path, run_spec(reward, size, method, seed, budget, cfg))
-        if status == "finished":
-            outcomes[seed] = SeedOutcome(seed, "skipped", _read_last10(path), path)
-        else:
-            todo.append(seed)
+
+    def finished(seed: int) -> bool:
+        if runs.run_status(paths[seed], specs[seed]) == "finished":
+            outcomes[seed] = SeedOutcome(seed, "skipped", _read_last10(paths[seed]), paths[seed])
+            return True
+        return False
+
+    todo = [s for s in seeds if not finished(s)]
     groups = [todo] if batch and todo else [[s] for s in todo]
     for group in groups:
-        for seed, outcome in zip(group, train_group(runs_dir, reward, size, method, group,
-                                                    budget, cfg, on_steps)):
-            outcomes[seed] = outcome
+        with locks.locked([paths[s] for s in group], wait=wait_for_lock) as got:
+            for seed, ok in zip(group, got):
+                if not ok:
+                    outcomes[seed] = SeedOutcome(seed, "busy", None, paths[seed])
+            # another process may have finished a run while we waited for its lock
+            mine = [s for s, ok in zip(group, got) if ok and not finished(s)]
+            if mine:
+                results = train_group(runs_dir, reward, size, method, mine, budget, cfg,
+                                      on_steps, checkpoint_every, log)
+                outcomes.update({o.seed: o for o in results})
     return [outcomes[s] for s in seeds]
+
+
+class _StopFlag:
+    """Turns SIGINT into a flag the loop checks between steps (main thread only)."""
+
+    def __init__(self) -> None:
+        self.stop = False
+        self._previous: Any = None
+
+    def __enter__(self) -> _StopFlag:
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._handle)
+        return self
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        self.stop = True
+
+    def __exit__(self, *exc: object) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
 
 
 def train_group(
@@ -100,33 +142,65 @@ def train_group(
     budget: str,
     cfg: DQNConfig,
     on_steps: Callable[[int], None] | None = None,
+    checkpoint_every: int = DEFAULT_CHECKPOINT_EVERY,
+    log: Callable[[str], None] = _stderr,
 ) -> list[SeedOutcome]:
-    """Train ``seeds`` as one ensemble and write each seed's run directory."""
+    """Train ``seeds`` as one ensemble, checkpointing, and write each seed's run directory.
+
+    The caller holds the seeds' locks. A partial run continues from the newest checkpoint that
+    every seed of the group has; Ctrl-C writes a checkpoint and raises KeyboardInterrupt.
+    """
     cell = cell_name(reward, size)
     paths = [runs.seed_dir(runs_dir, SECTION, cell, method, s) for s in seeds]
-    for seed, path in zip(seeds, paths):
-        runs.write_config(path, run_spec(reward, size, method, seed, budget, cfg))
-    env = VecGridworld(len(seeds), size, reward)
     torch.set_num_threads(1)
-    start = time.perf_counter()
+    env = VecGridworld(len(seeds), size, reward)
+    trainer = DQNTrainer(cfg, env, seeds, encode_coordinates(size), 2, 4)
+    state = checkpoint.latest_common(paths, log)
+    if state is not None:
+        trainer.load_state_dict(state)
+        log(f"{cell} {method} seeds {seeds}: resuming from step {trainer.step}")
+    else:
+        if any((p / checkpoint.CURRENT).exists() for p in paths):
+            log(f"{cell} {method} seeds {seeds}: no usable common checkpoint, from scratch")
+        for seed, path in zip(seeds, paths):
+            runs.write_config(path, run_spec(reward, size, method, seed, budget, cfg))
+    for path in paths:
+        runs.append_history(path, "start" if trainer.step == 0 else "resume", trainer.step)
+    if on_steps is not None and trainer.step:
+        on_steps(trainer.step * len(seeds))
     report = (lambda k: on_steps(k * len(seeds))) if on_steps is not None else None
-    rows = train_dqn(cfg, env, seeds, encode_coordinates(size), 2, 4, on_steps=report)
-    wall = time.perf_counter() - start
+
+    def save() -> None:
+        state = trainer.state_dict()
+        for k, path in enumerate(paths):
+            checkpoint.save(path, checkpoint.split(state, k))
+
+    with _StopFlag() as flag:
+        while not trainer.finished:
+            until = (trainer.step // checkpoint_every + 1) * checkpoint_every
+            trainer.run(until, on_steps=report, should_stop=lambda: flag.stop)
+            if flag.stop:
+                save()
+                for path in paths:
+                    runs.append_history(path, "interrupted", trainer.step)
+                raise KeyboardInterrupt(f"checkpoint written at step {trainer.step}")
+            if not trainer.finished:
+                save()
     outcomes = []
     for k, (seed, path) in enumerate(zip(seeds, paths)):
-        runs.write_progress(path, rows[k])
+        runs.write_progress(path, trainer.rows[k])
         runs.atomic_save_npy(path / "visits.npy", env.visits[k])
-        runs.write_result(path, rows[k], {
+        runs.write_result(path, trainer.rows[k], {
             "steps": cfg.total_steps,
-            "wall_time_s": round(wall, 2),
+            "wall_time_s": round(trainer.elapsed, 2),
             "batched_seeds": len(seeds),
-            "steps_per_s": round(cfg.total_steps / wall, 1),
+            "steps_per_s": round(cfg.total_steps / max(trainer.elapsed, 1e-9), 1),
         })
-        outcomes.append(SeedOutcome(seed, "trained", runs.last_ten_average(rows[k]), path))
+        checkpoint.remove(path)
+        runs.append_history(path, "finish", trainer.step)
+        outcomes.append(SeedOutcome(seed, "trained", runs.last_ten_average(trainer.rows[k]), path))
     return outcomes
 
 
 def _read_last10(path: Path) -> float | None:
-    import json
-
     return json.loads((path / "result.json").read_text()).get("last10_return")

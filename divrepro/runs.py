@@ -130,6 +130,13 @@ def _diff_keys(a: Any, b: Any, prefix: str = "") -> set[str]:
     return set() if a == b else {prefix.rstrip(".")}
 
 
+def append_history(path: Path, event: str, step: int) -> None:
+    """One line per training session event, so a run's start/resume/finish can be audited."""
+    stamp = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    with open(path / "history.log", "a") as f:
+        f.write(f"{stamp} pid={os.getpid()} {event} step={step}\n")
+
+
 def write_config(path: Path, run: dict[str, Any]) -> None:
     atomic_write_json(path / "config.json", {"run": run, "meta": meta()})
 

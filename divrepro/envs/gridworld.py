@@ -64,6 +64,15 @@ class VecGridworld:
         self.visits = np.zeros((n, size, size), dtype=np.int64)
         self._rows = np.arange(n)
 
+    def state(self) -> dict[str, np.ndarray]:
+        """Per-env arrays (env on the first axis) to continue exactly where it stands."""
+        return {"pos": self.pos.copy(), "t": self.t.copy(), "visits": self.visits.copy()}
+
+    def load_state(self, state: dict[str, np.ndarray]) -> None:
+        self.pos = np.array(state["pos"], dtype=np.int64)
+        self.t = np.array(state["t"], dtype=np.int64)
+        self.visits = np.array(state["visits"], dtype=np.int64)
+
     def reset(self) -> np.ndarray:
         self.pos[:] = 0
         self.t[:] = 0

@@ -1,0 +1,148 @@
+"""Whole-section sweeps: expand a section's grid into tasks and run them on a launcher.
+
+A task is one cell (its seeds batched) and is idempotent: finished runs are skipped, partial
+ones resume from their checkpoints and locked ones are left to their owner. So a sweep can be
+rerun, run twice at once, or have a worker killed under it, and each run is trained once.
+
+Launchers: ``local`` (a process pool on this machine) and ``ray`` (one Ray task per cell,
+retried by Ray when its worker dies). Both need every worker to see the same runs directory:
+on a cluster, put it on a shared filesystem (NFS, Lustre, a mounted bucket with POSIX locks).
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import queue as queue_mod
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from divrepro.errors import UserError
+
+
+@dataclass(frozen=True)
+class Task:
+    section: str
+    reward: str
+    size: int
+    method: str
+    seeds: tuple[int, ...]
+    budget: str
+    steps: int | None
+    runs_dir: str
+    checkpoint_every: int
+
+    @property
+    def name(self) -> str:
+        return f"{self.reward}-{self.size} {self.method}"
+
+    def total_steps(self) -> int:
+        from divrepro.presets import gridworld_steps
+
+        per_seed = self.steps if self.steps is not None else gridworld_steps(self.budget,
+                                                                            self.size)
+        return per_seed * len(self.seeds)
+
+
+def gridworld_tasks(
+    sizes: list[int], rewards: list[str], methods: list[str], seeds: list[int], budget: str,
+    steps: int | None, runs_dir: Path, checkpoint_every: int,
+) -> list[Task]:
+    return [Task("gridworld", r, s, m, tuple(seeds), budget, steps, str(runs_dir),
+                 checkpoint_every) for r in rewards for s in sizes for m in methods]
+
+
+def run_task(task: Task, wait_for_lock: bool, progress: Any = None) -> dict[str, Any]:
+    """Run one task in this process; returns {"task", "outcomes": [(seed, status, last10)]}."""
+    from divrepro.gridworld import run_cell
+
+    on_steps = None
+    if progress is not None:
+        def on_steps(k: int) -> None:
+            progress.put((task.name, k))
+
+    outcomes = run_cell(Path(task.runs_dir), task.reward, task.size, task.method,
+                        list(task.seeds), task.budget, task.steps, batch=True,
+                        on_steps=on_steps, checkpoint_every=task.checkpoint_every,
+                        wait_for_lock=wait_for_lock, log=lambda msg: None)
+    return {"task": asdict(task),
+            "outcomes": [(o.seed, o.status, o.last10) for o in outcomes]}
+
+
+Report = Callable[[str, Any], None]
+
+
+def _drain(q: Any, report: Report) -> None:
+    while True:
+        try:
+            report("steps", q.get_nowait())
+        except (queue_mod.Empty, Exception):
+            return
+
+
+def run_local(tasks: list[Task], workers: int, report: Report) -> list[dict[str, Any]]:
+    """Run tasks on a pool of ``workers`` processes (spawned, so torch starts clean)."""
+    ctx = mp.get_context("spawn")
+    results: list[dict[str, Any]] = []
+    with ctx.Manager() as manager, ProcessPoolExecutor(workers, mp_context=ctx) as pool:
+        q = manager.Queue()
+        for wait_for_lock in (False, True):
+            futures = {pool.submit(run_task, t, wait_for_lock, q): t for t in tasks}
+            busy: list[Task] = []
+            while futures:
+                done, _ = wait(list(futures), timeout=0.5, return_when=FIRST_COMPLETED)
+                _drain(q, report)
+                for fut in done:
+                    task = futures.pop(fut)
+                    res = fut.result()
+                    if any(status == "busy" for _, status, _ in res["outcomes"]):
+                        busy.append(task)
+                    results.append(res)
+                    report("done", res)
+            _drain(q, report)
+            tasks = busy
+            if not tasks:
+                break
+            report("busy", [t.name for t in tasks])
+    return results
+
+
+def run_ray(
+    tasks: list[Task], address: str | None, workers: int, cpus_per_task: float,
+    gpus_per_task: float, report: Report,
+) -> list[dict[str, Any]]:
+    """One Ray task per cell; a task whose worker dies is retried and resumes its checkpoint."""
+    try:
+        import ray
+    except ImportError as err:
+        raise UserError("the ray launcher needs ray: pip install 'ray>=2.9'") from err
+    if address:
+        ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+    else:
+        ray.init(num_cpus=workers, include_dashboard=False, ignore_reinit_error=True,
+                 log_to_driver=False, _node_ip_address="127.0.0.1")
+    remote = ray.remote(num_cpus=cpus_per_task, num_gpus=gpus_per_task, max_retries=5)(
+        run_task)
+    results: list[dict[str, Any]] = []
+    try:
+        for wait_for_lock in (False, True):
+            pending = {remote.remote(t, wait_for_lock): t for t in tasks}
+            busy: list[Task] = []
+            while pending:
+                done, _ = ray.wait(list(pending), num_returns=1)
+                for ref in done:
+                    task = pending.pop(ref)
+                    res = ray.get(ref)
+                    if any(status == "busy" for _, status, _ in res["outcomes"]):
+                        busy.append(task)
+                    results.append(res)
+                    report("done", res)
+            tasks = busy
+            if not tasks:
+                break
+            report("busy", [t.name for t in tasks])
+    finally:
+        ray.shutdown()
+    return results

@@ -1,0 +1,168 @@
+"""Checkpoints: bit-identical resume in-process, after SIGKILL and after Ctrl-C; corruption."""
+
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import torch
+
+from divrepro import checkpoint
+from divrepro.dqn import DQNConfig, DQNTrainer
+from divrepro.envs.gridworld import VecGridworld
+from divrepro.gridworld import encode_coordinates, run_cell
+
+ENV = {**os.environ, "MPLBACKEND": "Agg"}
+
+
+def _trainer(method: str, seeds: list[int]) -> DQNTrainer:
+    cfg = DQNConfig(method=method, total_steps=1_200, learning_starts=200)
+    return DQNTrainer(cfg, VecGridworld(len(seeds), 10, "deceptive"), seeds,
+                      encode_coordinates(10), 2, 4)
+
+
+@pytest.mark.parametrize("method", ["dqn", "noisy-dqn", "div-dqn"])
+def test_split_merge_resume_is_bit_identical(method):
+    seeds = [0, 1]
+    whole = _trainer(method, seeds)
+    whole.run()
+    part = _trainer(method, seeds)
+    part.run(until=555)
+    state = part.state_dict()
+    pieces = [checkpoint.decode(checkpoint.encode(checkpoint.split(state, k))) for k in (0, 1)]
+    resumed = _trainer(method, seeds)
+    resumed.load_state_dict(checkpoint.merge(pieces))
+    resumed.run()
+    for got, want in zip(resumed.rows, whole.rows):
+        pd.testing.assert_frame_equal(pd.DataFrame(got).drop(columns="wall_time"),
+                                      pd.DataFrame(want).drop(columns="wall_time"))
+    for a, b in zip(resumed.learner.online.parameters(), whole.learner.online.parameters()):
+        assert torch.equal(a, b)
+    assert (resumed.env.visits == whole.env.visits).all()
+
+
+def _cli(*args: str) -> list[str]:
+    return [sys.executable, "-m", "divrepro.cli", "gridworld", "--size", "10", "--reward",
+            "deceptive", "--method", "div-dqn", "--seeds", "2", "--steps", "6000",
+            "--checkpoint-every", "400", *args]
+
+
+def _progress(runs: Path, seed: int) -> pd.DataFrame:
+    d = runs / "gridworld" / "deceptive-10" / "div-dqn" / f"seed-{seed}"
+    return pd.read_csv(d / "progress.csv").drop(columns="wall_time")
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> Path:
+    runs = tmp_path_factory.mktemp("reference")
+    r = subprocess.run(_cli("--runs-dir", str(runs)), env=ENV, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return runs
+
+
+def _wait_for_checkpoint(runs: Path, proc: subprocess.Popen) -> None:
+    ckpt = runs / "gridworld" / "deceptive-10" / "div-dqn" / "seed-1" / checkpoint.CURRENT
+    deadline = time.time() + 120
+    while not ckpt.exists() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.05)
+
+
+def test_sigkill_then_rerun_matches_uninterrupted(reference, tmp_path):
+    runs = tmp_path / "runs"
+    proc = subprocess.Popen(_cli("--runs-dir", str(runs)), env=ENV, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    _wait_for_checkpoint(runs, proc)
+    time.sleep(random.Random().uniform(0.0, 1.5))  # a random point after the first checkpoint
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    r = subprocess.run(_cli("--runs-dir", str(runs)), env=ENV, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    for seed in (0, 1):
+        resumed, ref = _progress(runs, seed), _progress(reference, seed)
+        assert not resumed.episode.duplicated().any()
+        assert resumed.episode.tolist() == list(range(1, len(resumed) + 1))
+        pd.testing.assert_frame_equal(resumed, ref)
+
+
+def test_ctrl_c_writes_a_checkpoint_and_resumes(reference, tmp_path):
+    runs = tmp_path / "runs"
+    proc = subprocess.Popen(_cli("--runs-dir", str(runs)), env=ENV, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    _wait_for_checkpoint(runs, proc)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    if proc.returncode == 0:
+        pytest.skip("the run finished before Ctrl-C arrived")
+    assert proc.returncode == 130 and "resume" in err and "Traceback" not in err
+    seed_dir = runs / "gridworld" / "deceptive-10" / "div-dqn" / "seed-0"
+    assert "interrupted" in (seed_dir / "history.log").read_text()
+    r = subprocess.run(_cli("--runs-dir", str(runs)), env=ENV, capture_output=True, text=True)
+    assert r.returncode == 0 and "resuming from step" in r.stderr + r.stdout
+    pd.testing.assert_frame_equal(_progress(runs, 0), _progress(reference, 0))
+
+
+def _interrupted_run(tmp_path: Path) -> tuple[Path, Path]:
+    """A run killed after two checkpoints (so a current and a previous one exist)."""
+    runs = tmp_path / "runs"
+
+    class Stop(Exception):
+        pass
+
+    saves = []
+    real_save = checkpoint.save
+
+    def counting_save(run_dir, state):
+        real_save(run_dir, state)
+        saves.append(run_dir)
+        if len(saves) == 4:  # two seeds x two checkpoints
+            raise Stop
+
+    checkpoint.save = counting_save
+    try:
+        with pytest.raises(Stop):
+            run_cell(runs, "sparse", 8, "dqn", [0, 1], "smoke", steps=1_500,
+                     checkpoint_every=300, log=lambda m: None)
+    finally:
+        checkpoint.save = real_save
+    return runs, runs / "gridworld" / "sparse-8" / "dqn" / "seed-0"
+
+
+def _reference(tmp_path: Path) -> Path:
+    ref = tmp_path / "ref"
+    run_cell(ref, "sparse", 8, "dqn", [0, 1], "smoke", steps=1_500, log=lambda m: None)
+    return ref / "gridworld" / "sparse-8" / "dqn" / "seed-0"
+
+
+def test_truncated_checkpoint_falls_back_to_previous(tmp_path):
+    runs, seed0 = _interrupted_run(tmp_path)
+    data = (seed0 / checkpoint.CURRENT).read_bytes()
+    (seed0 / checkpoint.CURRENT).write_bytes(data[: len(data) // 2])
+    messages: list[str] = []
+    run_cell(runs, "sparse", 8, "dqn", [0, 1], "smoke", steps=1_500, checkpoint_every=300,
+             log=messages.append)
+    assert any("unusable" in m for m in messages)
+    assert any("resuming from step 300" in m for m in messages), messages
+    ref = pd.read_csv(_reference(tmp_path) / "progress.csv").drop(columns="wall_time")
+    pd.testing.assert_frame_equal(pd.read_csv(seed0 / "progress.csv").drop(columns="wall_time"),
+                                  ref)
+
+
+def test_all_checkpoints_corrupt_restarts_from_scratch(tmp_path):
+    runs, seed0 = _interrupted_run(tmp_path)
+    for name in (checkpoint.CURRENT, checkpoint.PREVIOUS):
+        data = bytearray((seed0 / name).read_bytes())
+        data[len(data) // 2] ^= 0xFF  # one flipped byte: the checksum catches it
+        (seed0 / name).write_bytes(bytes(data))
+    messages: list[str] = []
+    run_cell(runs, "sparse", 8, "dqn", [0, 1], "smoke", steps=1_500, checkpoint_every=300,
+             log=messages.append)
+    assert sum("unusable" in m for m in messages) == 2
+    assert any("from scratch" in m for m in messages), messages
+    ref = pd.read_csv(_reference(tmp_path) / "progress.csv").drop(columns="wall_time")
+    pd.testing.assert_frame_equal(pd.read_csv(seed0 / "progress.csv").drop(columns="wall_time"),
+                                  ref)
