@@ -1,0 +1,114 @@
+"""Sweeps: two at once over one runs directory, and a Ray sweep that survives a killed worker."""
+
+import os
+import secrets
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from divrepro.gridworld import run_cell
+
+# Ray >= 2.61 requires token authentication for every cluster: a fresh token per test session,
+# shared by the head and the sweep's driver through the environment.
+ENV = {**os.environ, "MPLBACKEND": "Agg", "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0",
+       "RAY_AUTH_MODE": "token", "RAY_AUTH_TOKEN": secrets.token_hex(16)}
+STEPS = "1500"
+
+
+def _sweep(runs: Path, *extra: str) -> list[str]:
+    return [sys.executable, "-m", "divrepro.cli", "sweep", "gridworld", "--size", "6",
+            "--size", "8", "--reward", "sparse", "--seeds", "2", "--steps", STEPS,
+            "--checkpoint-every", "300", "--runs-dir", str(runs), *extra]
+
+
+def _history(seed_dir: Path) -> list[str]:
+    return [line.split()[2] for line in (seed_dir / "history.log").read_text().splitlines()]
+
+
+def _progress(seed_dir: Path) -> pd.DataFrame:
+    return pd.read_csv(seed_dir / "progress.csv").drop(columns="wall_time")
+
+
+def test_two_concurrent_sweeps_train_each_run_once(tmp_path):
+    runs = tmp_path / "runs"
+    procs = [subprocess.Popen(_sweep(runs, "--workers", "1"), env=ENV, stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    for p in procs:
+        _, err = p.communicate(timeout=600)
+        assert p.returncode == 0, err
+    seed_dirs = sorted(runs.glob("gridworld/*/*/seed-*"))
+    assert len(seed_dirs) == 2 * 3 * 2
+    for d in seed_dirs:
+        assert (d / "result.json").exists()
+        assert _history(d) == ["start", "finish"], (d, _history(d))
+    ref = tmp_path / "ref"
+    run_cell(ref, "sparse", 8, "div-dqn", [0, 1], "smoke", steps=int(STEPS), log=lambda m: None)
+    for seed in (0, 1):
+        rel = Path("gridworld/sparse-8/div-dqn") / f"seed-{seed}"
+        pd.testing.assert_frame_equal(_progress(runs / rel), _progress(ref / rel))
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def ray_head():
+    pytest.importorskip("ray")
+    ray_bin = shutil.which("ray")
+    if ray_bin is None:
+        pytest.skip("ray CLI not on PATH")
+    port = _free_port()
+    start = [ray_bin, "start", "--head", "--node-ip-address=127.0.0.1", f"--port={port}",
+             "--num-cpus=2", "--include-dashboard=false", "--disable-usage-stats"]
+    subprocess.run(start, env=ENV, check=True, capture_output=True, timeout=180)
+    try:
+        yield f"127.0.0.1:{port}"
+    finally:
+        subprocess.run([ray_bin, "stop", "--force"], env=ENV, capture_output=True, timeout=120)
+
+
+def test_ray_sweep_survives_a_killed_worker(ray_head, tmp_path):
+    runs = tmp_path / "runs"
+    cmd = [sys.executable, "-m", "divrepro.cli", "sweep", "gridworld", "--size", "8",
+           "--reward", "sparse", "--method", "dqn", "--method", "div-dqn", "--seeds", "2",
+           "--steps", "5000", "--checkpoint-every", "300", "--runs-dir", str(runs),
+           "--launcher", "ray", "--address", ray_head, "--workers", "2"]
+    sweep = subprocess.Popen(cmd, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True)
+    victim = None
+    deadline = time.time() + 240
+    while victim is None and time.time() < deadline and sweep.poll() is None:
+        for ckpt in runs.glob("gridworld/*/*/seed-0/checkpoint.pt"):
+            d = ckpt.parent
+            if not (d / "result.json").exists():
+                victim = d
+                break
+        time.sleep(0.1)
+    assert victim is not None, "no run reached a checkpoint"
+    pid = int((victim / ".lock").read_text().split()[0])
+    os.kill(pid, signal.SIGKILL)
+    _, err = sweep.communicate(timeout=600)
+    assert sweep.returncode == 0, err
+    seed_dirs = sorted(runs.glob("gridworld/*/*/seed-*"))
+    assert len(seed_dirs) == 4
+    for d in seed_dirs:
+        assert (d / "result.json").exists()
+        events = _history(d)
+        assert events.count("finish") == 1 and events[-1] == "finish", (d, events)
+    killed = _history(victim)
+    assert len(killed) >= 3 and killed[0] == "start", killed  # trained again after the kill
+    ref = tmp_path / "ref"
+    method = victim.parent.name
+    run_cell(ref, "sparse", 8, method, [0, 1], "smoke", steps=5000, log=lambda m: None)
+    pd.testing.assert_frame_equal(_progress(victim),
+                                  _progress(ref / "gridworld" / "sparse-8" / method / "seed-0"))
