@@ -79,7 +79,10 @@ class EnsembleNoisyLinear(nn.Module):
 
 
 class EnsembleMLP(nn.Module):
-    """E MLPs with ReLU between layers: x (E, B, sizes[0]) -> (E, B, sizes[-1])."""
+    """E MLPs with ReLU between layers: x (E, B, sizes[0]) -> (E, B, sizes[-1]).
+
+    ``layer_norm`` normalises each hidden layer before its ReLU (used with parameter noise).
+    """
 
     def __init__(
         self,
@@ -87,8 +90,10 @@ class EnsembleMLP(nn.Module):
         gens: list[torch.Generator],
         noisy: bool = False,
         sigma0: float = 0.5,
+        layer_norm: bool = False,
     ) -> None:
         super().__init__()
+        self.layer_norm = layer_norm
         layers: list[nn.Module] = []
         for fan_in, fan_out in zip(sizes[:-1], sizes[1:]):
             if noisy:
@@ -116,6 +121,8 @@ class EnsembleMLP(nn.Module):
         for i, layer in enumerate(self.layers):
             x = layer(x)
             if i < last:
+                if self.layer_norm:  # parameter-free, as noise must not be absorbed by gains
+                    x = torch.nn.functional.layer_norm(x, x.shape[-1:])
                 x = torch.relu(x)
         return x
 

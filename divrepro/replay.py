@@ -15,11 +15,20 @@ import torch
 class EnsembleReplay:
     """Ring buffers of shape (E, capacity, ...) in numpy; samples come back as torch tensors."""
 
-    def __init__(self, n: int, capacity: int, obs_dim: int, n_actions: int) -> None:
+    def __init__(
+        self, n: int, capacity: int, obs_dim: int, n_actions: int = 0, action_dim: int = 0
+    ) -> None:
+        """Discrete actions with Q' of ``n_actions`` values, or continuous ``action_dim`` ones.
+
+        For continuous actions the stored action is itself the prior a' of Eq. (6).
+        """
         self.n, self.capacity = n, capacity
         self.obs = np.zeros((n, capacity, obs_dim), dtype=np.float32)
         self.next_obs = np.zeros((n, capacity, obs_dim), dtype=np.float32)
-        self.actions = np.zeros((n, capacity), dtype=np.int64)
+        if action_dim:
+            self.actions = np.zeros((n, capacity, action_dim), dtype=np.float32)
+        else:
+            self.actions = np.zeros((n, capacity), dtype=np.int64)
         self.rewards = np.zeros((n, capacity), dtype=np.float32)
         self.terminated = np.zeros((n, capacity), dtype=np.float32)
         self.q_prior = np.zeros((n, capacity, n_actions), dtype=np.float32)
@@ -34,7 +43,7 @@ class EnsembleReplay:
         reward: np.ndarray,
         next_obs: np.ndarray,
         terminated: np.ndarray,
-        q_prior: np.ndarray,
+        q_prior: np.ndarray | None = None,
     ) -> None:
         """Store one transition per seed; ``q_prior`` (E, A) is Q(s, .) at storing time (Q')."""
         i = self.ptr
@@ -43,7 +52,8 @@ class EnsembleReplay:
         self.rewards[:, i] = reward
         self.next_obs[:, i] = next_obs
         self.terminated[:, i] = terminated
-        self.q_prior[:, i] = q_prior
+        if q_prior is not None:
+            self.q_prior[:, i] = q_prior
         self.ptr = (i + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 

@@ -4,7 +4,13 @@ import gymnasium as gym
 
 from divrepro.envs.gridworld import GridworldEnv, VecGridworld
 
-if "divrepro/Gridworld-v0" not in gym.registry:
-    gym.register(id="divrepro/Gridworld-v0", entry_point="divrepro.envs.gridworld:GridworldEnv")
+_REGISTRY = {
+    "divrepro/Gridworld-v0": ("divrepro.envs.gridworld:GridworldEnv", None),
+    "divrepro/SparseHalfCheetah-v0": ("divrepro.envs.sparse_mujoco:SparseHalfCheetahEnv", 1000),
+    "divrepro/SparseReacher-v0": ("divrepro.envs.sparse_mujoco:SparseReacherEnv", 50),
+}
+for _id, (_entry, _steps) in _REGISTRY.items():
+    if _id not in gym.registry:
+        gym.register(id=_id, entry_point=_entry, max_episode_steps=_steps)
 
 __all__ = ["GridworldEnv", "VecGridworld"]
