@@ -198,6 +198,60 @@ def gridworld(
 
 
 @app.command()
+def mujoco(
+    task: Annotated[list[str] | None, typer.Option(
+        help="HalfCheetah, Humanoid, Pusher, SparseReacher or SparseHalfCheetah; repeatable. "
+             "[default: SparseHalfCheetah, SparseReacher]")] = None,
+    method: Annotated[list[str] | None, typer.Option(
+        help="ddpg-ou, ddpg-param, ddpg-div-linear or ddpg-div-dis; repeatable. "
+             "[default: all four]")] = None,
+    seeds: Annotated[int | None, typer.Option(help="Run seeds 0..N-1. [default: 3]")] = None,
+    seed: Annotated[list[int] | None, typer.Option(help="Explicit seed; repeatable.")] = None,
+    budget: Annotated[str, typer.Option(help="Named budget: smoke or paper.")] = "paper",
+    steps: Annotated[int | None, typer.Option(help="Env steps per seed (overrides).")] = None,
+    runs_dir: Annotated[Path, typer.Option(help="Where run directories go.")] = Path("runs"),
+) -> None:
+    """Fig. 5: DDPG with OU noise, parameter noise and Div-DDPG on MuJoCo tasks (Sec. 4.4)."""
+    from divrepro import mujoco as mj
+    from divrepro.ddpg import METHODS
+    from divrepro.runs import check_writable
+
+    tasks = task or ["SparseHalfCheetah", "SparseReacher"]
+    for t in tasks:
+        if t not in mj.TASKS:
+            raise UserError(f"unknown --task {t!r}; choose from {', '.join(mj.TASKS)} "
+                            "(Thrower and Striker are not built yet)")
+    methods = method or list(METHODS)
+    for m in methods:
+        if m not in METHODS:
+            raise UserError(f"unknown --method {m!r}; choose from {', '.join(METHODS)}")
+    if budget not in ("smoke", "paper"):
+        raise UserError(f"unknown --budget {budget!r}; choose smoke or paper")
+    if steps is not None and steps < 1:
+        raise UserError(f"--steps must be at least 1, got {steps}")
+    seed_list = resolve_seeds(seeds, seed, 3)
+    check_writable(runs_dir)
+    table = Table(title="Average return over the last ten episodes")
+    for col in ("task", "method", "seeds", "mean last-10 return"):
+        table.add_column(col)
+    with make_progress() as progress:
+        for t in tasks:
+            for m in methods:
+                per_seed = steps if steps is not None else mj.mujoco_steps(budget, t)
+                bar = progress.add_task(f"{t} {m}", total=per_seed * len(seed_list))
+                out = mj.run_cell(runs_dir, t, m, seed_list, budget, steps,
+                                  on_steps=lambda k, bar=bar: progress.advance(bar, k))
+                progress.update(bar, completed=per_seed * len(seed_list))
+                vals = [v for _, _, v in out if v is not None]
+                skipped = [s for s, status, _ in out if status == "skipped"]
+                if skipped:
+                    progress.console.print(f"{t} {m}: seeds {skipped} already finished, skipped")
+                mean = f"{sum(vals) / len(vals):.2f}" if vals else "-"
+                table.add_row(t, m, str(len(vals)), mean)
+    Console().print(table)
+
+
+@app.command()
 def report(
     runs_dir: Annotated[Path, typer.Option(help="Runs directory to read.")] = Path("runs"),
     out: Annotated[Path, typer.Option(help="Report directory to write.")] = Path("report"),

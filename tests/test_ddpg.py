@@ -72,3 +72,23 @@ def test_every_method_runs_on_sparse_reacher(method):
     assert all(len(r) == 8 for r in rows)  # 400 steps of 50-step episodes
     if cfg.diversity:
         assert rows[0][-1]["alpha"] is not None and rows[0][-1]["distance"] is not None
+
+
+def test_mujoco_cli_smoke_and_report(tmp_path):
+    import subprocess
+    import sys
+
+    runs = tmp_path / "runs"
+    cmd = [sys.executable, "-m", "divrepro.cli", "mujoco", "--task", "SparseReacher",
+           "--method", "ddpg-div-dis", "--method", "ddpg-param", "--seeds", "1",
+           "--budget", "smoke", "--steps", "300", "--runs-dir", str(runs)]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    d = runs / "mujoco" / "SparseReacher" / "ddpg-div-dis" / "seed-0"
+    assert {"config.json", "progress.csv", "result.json"} <= {p.name for p in d.iterdir()}
+    r = subprocess.run(cmd[:4] + ["--task", "Thrower"], capture_output=True, text=True)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "not built yet" in r.stderr
+    r = subprocess.run([sys.executable, "-m", "divrepro.cli", "report", "--runs-dir", str(runs),
+                        "--out", str(tmp_path / "rep")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "rep" / "figures" / "mujoco_curves.png").is_file()
