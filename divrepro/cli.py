@@ -86,6 +86,7 @@ def resolve_seeds(seeds: int | None, seed: list[int] | None, default: int) -> li
 def gridworld_selection(
     size: list[int] | None, reward: str, method: list[str] | None, seeds: int | None,
     seed: list[int] | None, budget: str, steps: int | None, runs_dir: Path,
+    obs: str = "scaled",
 ) -> tuple[list[int], list[str], list[str], list[int]]:
     """Validate the gridworld filters; refuse conflicting run directories before any training.
 
@@ -117,6 +118,8 @@ def gridworld_selection(
         raise UserError(f"unknown --budget {budget!r}; choose from {', '.join(BUDGETS)}")
     if steps is not None and steps < 1:
         raise UserError(f"--steps must be at least 1, got {steps}")
+    if obs not in ("scaled", "raw"):
+        raise UserError(f"unknown --obs {obs!r}; choose scaled or raw")
     seed_list = resolve_seeds(seeds, seed, GRIDWORLD_DEFAULT_SEEDS)
     runs.check_writable(runs_dir)
     for r in rewards:
@@ -125,7 +128,7 @@ def gridworld_selection(
                 cfg = gw.gridworld_config(m, budget, s, steps)
                 for k in seed_list:
                     path = runs.seed_dir(runs_dir, gw.SECTION, gw.cell_name(r, s), m, k)
-                    runs.run_status(path, gw.run_spec(r, s, m, k, budget, cfg))
+                    runs.run_status(path, gw.run_spec(r, s, m, k, budget, cfg, obs))
     return sizes, rewards, methods, seed_list
 
 
@@ -149,6 +152,9 @@ def gridworld(
         help="Train the seeds of a cell together as one ensemble.")] = True,
     checkpoint_every: Annotated[int, typer.Option(
         help="Checkpoint every N env steps; a rerun resumes from the last one.")] = 10_000,
+    obs: Annotated[str, typer.Option(
+        help="Network input: scaled (coordinates in [-1, 1]) or raw (0..size-1; ablation).")
+    ] = "scaled",
 ) -> None:
     """Table 1 / Fig. 2: DQN, Noisy-DQN and Div-DQN on the huge gridworld (Sec. 4.2)."""
     from divrepro import gridworld as gw
@@ -158,7 +164,7 @@ def gridworld(
     if checkpoint_every < 1:
         raise UserError(f"--checkpoint-every must be at least 1, got {checkpoint_every}")
     sizes, rewards, methods, seed_list = gridworld_selection(
-        size, reward, method, seeds, seed, budget, steps, runs_dir)
+        size, reward, method, seeds, seed, budget, steps, runs_dir, obs)
     cells = [(r, s, m) for r in rewards for s in sizes for m in methods]
 
     results: list[tuple[str, int, str, list[gw.SeedOutcome]]] = []
@@ -172,6 +178,7 @@ def gridworld(
                     on_steps=lambda k, task=task: progress.advance(task, k),
                     checkpoint_every=checkpoint_every,
                     log=lambda msg: progress.console.print(f"divrepro: {msg}"),
+                    obs=obs,
                 )
             except KeyboardInterrupt as err:
                 raise Interrupted(f"{r}-{s} {m}: {err or 'stopped'}; "

@@ -17,6 +17,7 @@ import torch
 from divrepro import checkpoint, locks, runs
 from divrepro.dqn import DQNConfig, DQNTrainer
 from divrepro.envs.gridworld import VecGridworld, default_max_steps
+from divrepro.errors import UserError
 from divrepro.presets import gridworld_config
 
 SECTION = "gridworld"
@@ -37,14 +38,31 @@ def encode_coordinates(size: int) -> Callable[[np.ndarray], np.ndarray]:
     return encode
 
 
+def encoder(obs: str, size: int) -> Callable[[np.ndarray], np.ndarray]:
+    """``scaled`` (the default): coordinates in [-1, 1]; ``raw``: the coordinates as they are."""
+    if obs == "scaled":
+        return encode_coordinates(size)
+    if obs == "raw":
+        return lambda o: o.astype(np.float32)
+    raise UserError(f"unknown observation encoding {obs!r}; choose scaled or raw")
+
+
 def run_spec(
-    reward: str, size: int, method: str, seed: int, budget: str, cfg: DQNConfig
+    reward: str, size: int, method: str, seed: int, budget: str, cfg: DQNConfig,
+    obs: str = "scaled",
 ) -> dict[str, Any]:
-    """Everything that determines a run's result: what config.json's ``run`` holds."""
+    """Everything that determines a run's result: what config.json's ``run`` holds.
+
+    The network-input encoding is recorded only when it is not the default (``scaled``), so
+    configurations written before the option existed still match.
+    """
+    env = {"id": "divrepro/Gridworld-v0", "reward": reward, "size": size,
+           "max_steps": default_max_steps(size)}
+    if obs != "scaled":
+        env["obs"] = obs
     return {
         "section": SECTION,
-        "env": {"id": "divrepro/Gridworld-v0", "reward": reward, "size": size,
-                "max_steps": default_max_steps(size)},
+        "env": env,
         "method": method,
         "seed": seed,
         "budget": budget,
@@ -77,6 +95,7 @@ def run_cell(
     checkpoint_every: int = DEFAULT_CHECKPOINT_EVERY,
     wait_for_lock: bool = True,
     log: Callable[[str], None] = _stderr,
+    obs: str = "scaled",
 ) -> list[SeedOutcome]:
     """Train the unfinished seeds of one cell (together when ``batch``) and write their runs.
 
@@ -87,7 +106,7 @@ def run_cell(
     """
     cfg = gridworld_config(method, budget, size, steps)
     cell = cell_name(reward, size)
-    specs = {s: run_spec(reward, size, method, s, budget, cfg) for s in seeds}
+    specs = {s: run_spec(reward, size, method, s, budget, cfg, obs) for s in seeds}
     paths = {s: runs.seed_dir(runs_dir, SECTION, cell, method, s) for s in seeds}
     outcomes: dict[int, SeedOutcome] = {}
 
@@ -108,7 +127,7 @@ def run_cell(
             mine = [s for s, ok in zip(group, got) if ok and not finished(s)]
             if mine:
                 results = train_group(runs_dir, reward, size, method, mine, budget, cfg,
-                                      on_steps, checkpoint_every, log)
+                                      on_steps, checkpoint_every, log, obs)
                 outcomes.update({o.seed: o for o in results})
     return [outcomes[s] for s in seeds]
 
@@ -144,6 +163,7 @@ def train_group(
     on_steps: Callable[[int], None] | None = None,
     checkpoint_every: int = DEFAULT_CHECKPOINT_EVERY,
     log: Callable[[str], None] = _stderr,
+    obs: str = "scaled",
 ) -> list[SeedOutcome]:
     """Train ``seeds`` as one ensemble, checkpointing, and write each seed's run directory.
 
@@ -154,7 +174,7 @@ def train_group(
     paths = [runs.seed_dir(runs_dir, SECTION, cell, method, s) for s in seeds]
     torch.set_num_threads(1)
     env = VecGridworld(len(seeds), size, reward)
-    trainer = DQNTrainer(cfg, env, seeds, encode_coordinates(size), 2, 4)
+    trainer = DQNTrainer(cfg, env, seeds, encoder(obs, size), 2, 4)
     state = checkpoint.latest_common(paths, log)
     if state is not None:
         trainer.load_state_dict(state)
@@ -163,7 +183,7 @@ def train_group(
         if any((p / checkpoint.CURRENT).exists() for p in paths):
             log(f"{cell} {method} seeds {seeds}: no usable common checkpoint, from scratch")
         for seed, path in zip(seeds, paths):
-            runs.write_config(path, run_spec(reward, size, method, seed, budget, cfg))
+            runs.write_config(path, run_spec(reward, size, method, seed, budget, cfg, obs))
     for path in paths:
         runs.append_history(path, "start" if trainer.step == 0 else "resume", trainer.step)
     if on_steps is not None and trainer.step:
