@@ -96,3 +96,13 @@ def test_conflicting_config_is_refused_and_untouched(smoke_runs):
                  "--seeds", "1", "--steps", "123", "--runs-dir", str(smoke_runs))
     assert r.returncode == 2 and "different configuration" in r.stderr
     assert d.read_bytes() == before
+
+
+def test_report_on_a_malformed_run_is_one_line(tmp_path):
+    bad = tmp_path / "runs" / "gridworld" / "sparse-8" / "dqn" / "seed-0"
+    bad.mkdir(parents=True)
+    (bad / "result.json").write_text("{}")
+    (bad / "config.json").write_text("{not json")
+    r = divrepro("report", "--runs-dir", str(tmp_path / "runs"), "--out", str(tmp_path / "out"))
+    assert r.returncode == 2 and r.stderr.startswith("divrepro: error: malformed run directory")
+    assert r.stderr.count("\n") == 1 and not (tmp_path / "out").exists()
