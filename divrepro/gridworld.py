@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import json
-import signal
 import sys
-import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,11 +12,12 @@ from typing import Any
 import numpy as np
 import torch
 
-from divrepro import checkpoint, locks, runs
+from divrepro import locks, runs
 from divrepro.dqn import DQNConfig, DQNTrainer
 from divrepro.envs.gridworld import VecGridworld, default_max_steps
 from divrepro.errors import UserError
 from divrepro.presets import gridworld_config
+from divrepro.resumable import finish_runs, train_resumable
 
 SECTION = "gridworld"
 DEFAULT_CHECKPOINT_EVERY = 10_000
@@ -132,26 +131,6 @@ def run_cell(
     return [outcomes[s] for s in seeds]
 
 
-class _StopFlag:
-    """Turns SIGINT into a flag the loop checks between steps (main thread only)."""
-
-    def __init__(self) -> None:
-        self.stop = False
-        self._previous: Any = None
-
-    def __enter__(self) -> _StopFlag:
-        if threading.current_thread() is threading.main_thread():
-            self._previous = signal.signal(signal.SIGINT, self._handle)
-        return self
-
-    def _handle(self, signum: int, frame: Any) -> None:
-        self.stop = True
-
-    def __exit__(self, *exc: object) -> None:
-        if self._previous is not None:
-            signal.signal(signal.SIGINT, self._previous)
-
-
 def train_group(
     runs_dir: Path,
     reward: str,
@@ -175,51 +154,13 @@ def train_group(
     torch.set_num_threads(1)
     env = VecGridworld(len(seeds), size, reward)
     trainer = DQNTrainer(cfg, env, seeds, encoder(obs, size), 2, 4)
-    state = checkpoint.latest_common(paths, log)
-    if state is not None:
-        trainer.load_state_dict(state)
-        log(f"{cell} {method} seeds {seeds}: resuming from step {trainer.step}")
-    else:
-        if any((p / checkpoint.CURRENT).exists() for p in paths):
-            log(f"{cell} {method} seeds {seeds}: no usable common checkpoint, from scratch")
-        for seed, path in zip(seeds, paths):
-            runs.write_config(path, run_spec(reward, size, method, seed, budget, cfg, obs))
-    for path in paths:
-        runs.append_history(path, "start" if trainer.step == 0 else "resume", trainer.step)
-    if on_steps is not None and trainer.step:
-        on_steps(trainer.step * len(seeds))
-    report = (lambda k: on_steps(k * len(seeds))) if on_steps is not None else None
-
-    def save() -> None:
-        state = trainer.state_dict()
-        for k, path in enumerate(paths):
-            checkpoint.save(path, checkpoint.split(state, k))
-
-    with _StopFlag() as flag:
-        while not trainer.finished:
-            until = (trainer.step // checkpoint_every + 1) * checkpoint_every
-            trainer.run(until, on_steps=report, should_stop=lambda: flag.stop)
-            if flag.stop:
-                save()
-                for path in paths:
-                    runs.append_history(path, "interrupted", trainer.step)
-                raise KeyboardInterrupt(f"checkpoint written at step {trainer.step}")
-            if not trainer.finished:
-                save()
-    outcomes = []
-    for k, (seed, path) in enumerate(zip(seeds, paths)):
-        runs.write_progress(path, trainer.rows[k])
-        runs.atomic_save_npy(path / "visits.npy", env.visits[k])
-        runs.write_result(path, trainer.rows[k], {
-            "steps": cfg.total_steps,
-            "wall_time_s": round(trainer.elapsed, 2),
-            "batched_seeds": len(seeds),
-            "steps_per_s": round(cfg.total_steps / max(trainer.elapsed, 1e-9), 1),
-        })
-        checkpoint.remove(path)
-        runs.append_history(path, "finish", trainer.step)
-        outcomes.append(SeedOutcome(seed, "trained", runs.last_ten_average(trainer.rows[k]), path))
-    return outcomes
+    specs = [run_spec(reward, size, method, s, budget, cfg, obs) for s in seeds]
+    train_resumable(trainer, paths, specs, f"{cell} {method} seeds {seeds}", checkpoint_every,
+                    on_steps, log)
+    finish_runs(trainer, paths, cfg.total_steps, len(seeds),
+                extra=lambda k, path: runs.atomic_save_npy(path / "visits.npy", env.visits[k]))
+    return [SeedOutcome(seed, "trained", runs.last_ten_average(trainer.rows[k]), path)
+            for k, (seed, path) in enumerate(zip(seeds, paths))]
 
 
 def _read_last10(path: Path) -> float | None:
