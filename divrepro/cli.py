@@ -217,6 +217,8 @@ def mujoco(
     budget: Annotated[str, typer.Option(help="Named budget: smoke or paper.")] = "paper",
     steps: Annotated[int | None, typer.Option(help="Env steps per seed (overrides).")] = None,
     runs_dir: Annotated[Path, typer.Option(help="Where run directories go.")] = Path("runs"),
+    checkpoint_every: Annotated[int, typer.Option(
+        help="Checkpoint every N env steps; a rerun resumes from the last one.")] = 10_000,
 ) -> None:
     """Fig. 5: DDPG with OU noise, parameter noise and Div-DDPG on MuJoCo tasks (Sec. 4.4)."""
     from divrepro import mujoco as mj
@@ -246,11 +248,18 @@ def mujoco(
             for m in methods:
                 per_seed = steps if steps is not None else mj.mujoco_steps(budget, t)
                 bar = progress.add_task(f"{t} {m}", total=per_seed * len(seed_list))
-                out = mj.run_cell(runs_dir, t, m, seed_list, budget, steps,
-                                  on_steps=lambda k, bar=bar: progress.advance(bar, k))
+                try:
+                    out = mj.run_cell(
+                        runs_dir, t, m, seed_list, budget, steps,
+                        on_steps=lambda k, bar=bar: progress.advance(bar, k),
+                        checkpoint_every=checkpoint_every,
+                        log=lambda msg: progress.console.print(f"divrepro: {msg}"))
+                except KeyboardInterrupt as err:
+                    raise Interrupted(f"{t} {m}: {err or 'stopped'}; "
+                                      "run the same command again to resume") from None
                 progress.update(bar, completed=per_seed * len(seed_list))
-                vals = [v for _, _, v in out if v is not None]
-                skipped = [s for s, status, _ in out if status == "skipped"]
+                vals = [o.last10 for o in out if o.last10 is not None]
+                skipped = [o.seed for o in out if o.status == "skipped"]
                 if skipped:
                     progress.console.print(f"{t} {m}: seeds {skipped} already finished, skipped")
                 mean = f"{sum(vals) / len(vals):.2f}" if vals else "-"
@@ -365,7 +374,7 @@ def sweep_gridworld(
         help="Checkpoint every N env steps.")] = 10_000,
 ) -> None:
     """Every cell of Table 1: finished runs skipped, partial ones resumed, in parallel."""
-    from divrepro.sweep import gridworld_tasks, run_local, run_ray
+    from divrepro.sweep import gridworld_tasks
 
     if launcher not in ("local", "ray"):
         raise UserError(f"unknown --launcher {launcher!r}; choose local or ray")
@@ -376,10 +385,65 @@ def sweep_gridworld(
     tasks = gridworld_tasks(sizes, rewards, methods, seed_list, budget, steps,
                             runs_dir.resolve(), checkpoint_every)
 
+    run_sweep("gridworld", tasks, launcher, address, workers, cpus_per_task, gpus_per_task)
+
+
+@sweep_app.command("mujoco")
+def sweep_mujoco(
+    task: Annotated[list[str] | None, typer.Option(
+        help="Repeatable. [default: SparseHalfCheetah, SparseReacher]")] = None,
+    method: Annotated[list[str] | None, typer.Option(
+        help="Repeatable. [default: all four DDPG methods]")] = None,
+    seeds: Annotated[int | None, typer.Option(help="Run seeds 0..N-1. [default: 3]")] = None,
+    seed: Annotated[list[int] | None, typer.Option(help="Explicit seed; repeatable.")] = None,
+    budget: Annotated[str, typer.Option(help="Named budget: smoke or paper.")] = "paper",
+    steps: Annotated[int | None, typer.Option(help="Env steps per seed (overrides).")] = None,
+    runs_dir: Annotated[Path, typer.Option(help="Shared runs directory.")] = Path("runs"),
+    workers: Annotated[int, typer.Option(help="Cells trained at once.")] = 2,
+    launcher: Annotated[str, typer.Option(help="local (process pool) or ray.")] = "local",
+    address: Annotated[str | None, typer.Option(
+        help="Ray cluster address (ray launcher); default: start a local cluster.")] = None,
+    cpus_per_task: Annotated[float, typer.Option(help="Ray CPUs per cell.")] = 1.0,
+    gpus_per_task: Annotated[float, typer.Option(help="Ray GPUs per cell.")] = 0.0,
+    checkpoint_every: Annotated[int, typer.Option(
+        help="Checkpoint every N env steps.")] = 10_000,
+) -> None:
+    """Every (task, method) cell of Fig. 5 that exists: skipped, resumed or trained."""
+    from divrepro import mujoco as mj
+    from divrepro.ddpg import METHODS
+    from divrepro.runs import check_writable
+    from divrepro.sweep import mujoco_tasks
+
+    tasks = task or ["SparseHalfCheetah", "SparseReacher"]
+    for t in tasks:
+        if t not in mj.TASKS:
+            raise UserError(f"unknown --task {t!r}; choose from {', '.join(mj.TASKS)}")
+    methods = method or list(METHODS)
+    for m in methods:
+        if m not in METHODS:
+            raise UserError(f"unknown --method {m!r}; choose from {', '.join(METHODS)}")
+    if budget not in ("smoke", "paper"):
+        raise UserError(f"unknown --budget {budget!r}; choose smoke or paper")
+    if launcher not in ("local", "ray"):
+        raise UserError(f"unknown --launcher {launcher!r}; choose local or ray")
+    if workers < 1 or checkpoint_every < 1 or (steps is not None and steps < 1):
+        raise UserError("--workers, --checkpoint-every and --steps must be at least 1")
+    seed_list = resolve_seeds(seeds, seed, 3)
+    check_writable(runs_dir)
+    run_sweep("mujoco", mujoco_tasks(tasks, methods, seed_list, budget, steps,
+                                     runs_dir.resolve(), checkpoint_every),
+              launcher, address, workers, cpus_per_task, gpus_per_task)
+
+
+def run_sweep(section: str, tasks: list, launcher: str, address: str | None, workers: int,
+              cpus_per_task: float, gpus_per_task: float) -> None:
+    """One overall progress bar over every cell's env steps; a line per finished cell."""
+    from divrepro.sweep import run_local, run_ray
+
     per_task = {t.name: 0 for t in tasks}
     totals = {t.name: t.total_steps() for t in tasks}
     with make_progress() as progress:
-        bar = progress.add_task(f"sweep gridworld ({len(tasks)} cells)", total=sum(totals.values()))
+        bar = progress.add_task(f"sweep {section} ({len(tasks)} cells)", total=sum(totals.values()))
 
         def report(kind: str, payload: object) -> None:
             if kind == "steps":
@@ -387,7 +451,7 @@ def sweep_gridworld(
                 per_task[name] += k
             elif kind == "done":
                 task = payload["task"]  # type: ignore[index]
-                name = f"{task['reward']}-{task['size']} {task['method']}"
+                name = f"{task['cell']} {task['method']}"
                 statuses = sorted({s for _, s, _ in payload["outcomes"]})  # type: ignore[index]
                 if "busy" not in statuses:
                     per_task[name] = totals[name]

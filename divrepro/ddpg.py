@@ -195,6 +195,204 @@ class DDPGLearner:
             torch._foreach_lerp_(list(tgt.parameters()), list(net.parameters()), tau)
 
 
+def _time_limit(env: gym.Env) -> Any:
+    w = env
+    while not hasattr(w, "_elapsed_steps") and hasattr(w, "env"):
+        w = w.env
+    return w
+
+
+def env_state(env: gym.Env) -> dict[str, Any]:
+    """What a MuJoCo (or classic-control) env needs to continue exactly: physics, clock, RNG."""
+    u = env.unwrapped
+    out: dict[str, Any] = {"elapsed": getattr(_time_limit(env), "_elapsed_steps", None),
+                           "rng": u.np_random.bit_generator.state}
+    if hasattr(u, "model") and hasattr(u, "data"):
+        import mujoco
+
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        phys = np.empty(mujoco.mj_stateSize(u.model, spec))
+        mujoco.mj_getState(u.model, u.data, phys, spec)
+        out["physics"] = phys
+    elif hasattr(u, "state"):
+        out["state"] = np.array(u.state, copy=True)
+        out["last_u"] = getattr(u, "last_u", None)
+    else:
+        raise TypeError(f"cannot checkpoint {type(u).__name__}: not a MuJoCo env")
+    return out
+
+
+def load_env_state(env: gym.Env, st: dict[str, Any]) -> None:
+    u = env.unwrapped
+    if st["elapsed"] is not None:
+        _time_limit(env)._elapsed_steps = st["elapsed"]
+    u.np_random.bit_generator.state = st["rng"]
+    if "physics" in st:
+        import mujoco
+
+        mujoco.mj_setState(u.model, u.data, st["physics"], mujoco.mjtState.mjSTATE_INTEGRATION)
+    else:
+        u.state = np.array(st["state"], copy=True)
+        u.last_u = st["last_u"]
+
+
+class DDPGTrainer:
+    """The DDPG training loop for E = len(seeds) copies of ``make_env()``, resumable."""
+
+    def __init__(self, cfg: DDPGConfig, make_env: Callable[[], gym.Env], seeds: list[int]) -> None:
+        self.cfg, self.seeds = cfg, seeds
+        self.envs = [make_env() for _ in seeds]
+        self.space = space = self.envs[0].action_space
+        obs_dim, act_dim = self.envs[0].observation_space.shape[0], space.shape[0]
+        n = len(seeds)
+        self.learner = DDPGLearner(cfg, seeds, obs_dim, act_dim, float(np.max(space.high)))
+        self.replay = EnsembleReplay(n, min(cfg.buffer_size, cfg.total_steps), obs_dim,
+                                     action_dim=act_dim)
+        self.streams = {"replay": rng.SeedStreams(seeds, rng.REPLAY, (cfg.batch_size,)),
+                        "ou": rng.SeedStreams(seeds, rng.NOISE, (act_dim,), kind="normal")}
+        self.perturb_rngs = [np.random.default_rng([s, rng.NOISE + 10]) for s in seeds]
+        self.obs = np.stack([e.reset(seed=s)[0] for e, s in zip(self.envs, seeds)]).astype(
+            np.float32)
+        self.ou = np.zeros((n, act_dim))
+        self.rows: list[list[dict[str, Any]]] = [[] for _ in seeds]
+        self.ep_ret, self.ep_len = np.zeros(n), np.zeros(n, dtype=np.int64)
+        self.ep_hits = np.zeros(n, dtype=bool)
+        self.episodes = np.zeros(n, dtype=np.int64)
+        self.param = cfg.method == "ddpg-param"
+        self.step, self.elapsed = 0, 0.0
+        if self.param:
+            self._perturb(np.arange(n))
+
+    @property
+    def finished(self) -> bool:
+        return self.step >= self.cfg.total_steps
+
+    def _perturb(self, members: np.ndarray) -> None:
+        count = self.learner.actor_param_count
+        self.learner.perturb(members, [self.perturb_rngs[k].standard_normal(count, dtype=np.float32)
+                                       for k in members])
+
+    def run(self, until: int | None = None, on_steps: Callable[[int], None] | None = None,
+            report_every: int = 1000, should_stop: Callable[[], bool] | None = None) -> None:
+        cfg, learner, replay, space = self.cfg, self.learner, self.replay, self.space
+        end = cfg.total_steps if until is None else min(until, cfg.total_steps)
+        started = time.perf_counter() - self.elapsed
+        reported = self.step
+        for step in range(self.step, end):
+            actions = learner.act(self.obs, perturbed=self.param)
+            if cfg.method == "ddpg-ou":
+                self.ou = ou_step(self.ou, cfg.ou_theta, cfg.ou_sigma, cfg.ou_dt,
+                                  self.streams["ou"].next())
+                actions = actions + self.ou
+            actions = np.clip(actions, space.low, space.high).astype(np.float32)
+            results = [e.step(a) for e, a in zip(self.envs, actions)]
+            next_obs = np.stack([r[0] for r in results]).astype(np.float32)
+            reward = np.array([r[1] for r in results], dtype=np.float64)
+            term = np.array([r[2] for r in results])
+            done = term | np.array([r[3] for r in results])
+            replay.add(self.obs, actions, reward, next_obs, term)
+            self.ep_ret += reward
+            self.ep_len += 1
+            self.ep_hits |= reward > 0
+            self.obs = next_obs
+            if done.any():
+                self._end_episodes(step, done, time.perf_counter() - started)
+            if step >= cfg.learning_starts:
+                batch = replay.sample(self.streams["replay"].next())
+                learner.update(batch, step)
+                if self.param and step % cfg.param_adapt_every == 0:
+                    learner.adapt_param_noise(batch["obs"])
+            self.step = step + 1
+            if on_steps is not None and self.step % report_every == 0:
+                on_steps(self.step - reported)
+                reported = self.step
+            if should_stop is not None and should_stop():
+                break
+        self.elapsed = time.perf_counter() - started
+        if on_steps is not None and self.step > reported:
+            on_steps(self.step - reported)
+
+    def _end_episodes(self, step: int, done: np.ndarray, wall: float) -> None:
+        cfg, learner = self.cfg, self.learner
+        idx = np.flatnonzero(done)
+        for k in idx:
+            self.episodes[k] += 1
+            self.rows[k].append({
+                "step": step + 1, "episode": int(self.episodes[k]),
+                "return": float(self.ep_ret[k]), "length": int(self.ep_len[k]),
+                "success": int(self.ep_hits[k]), "epsilon": None,
+                "alpha": float(learner.alpha[k]) if cfg.diversity else None,
+                "distance": (float(learner.last_distance[k])
+                             if cfg.diversity or self.param else None),
+                "wall_time": round(wall, 3),
+            })
+            self.obs[k] = self.envs[k].reset()[0]
+            self.ou[k] = 0.0
+        self.ep_ret[done], self.ep_len[done], self.ep_hits[done] = 0.0, 0, False
+        if self.param:
+            self._perturb(idx)
+
+    _NETS = ("actor", "actor_target", "perturbed", "critic", "critic_target")
+
+    def state_dict(self) -> dict[str, Any]:
+        """{"shared", "per_seed"} with seeds first on every per-seed leaf (see checkpoint.py)."""
+        L = self.learner
+        replay = self.replay.state()
+        per_seed: dict[str, Any] = {name: dict(getattr(L, name).state_dict())
+                                    for name in self._NETS}
+        for opt in ("actor_opt", "critic_opt"):
+            o = getattr(L, opt)
+            per_seed[opt] = {"exp_avgs": list(o.exp_avgs), "exp_avg_sqs": list(o.exp_avg_sqs)}
+        per_seed.update({
+            "alpha": L.alpha.copy(), "param_sigma": L.param_sigma.copy(),
+            "last_distance": L.last_distance.copy(),
+            "replay": {k: v for k, v in replay.items() if isinstance(v, np.ndarray)},
+            "streams": {k: {"rngs": st["rngs"], "buf": st["buf"]}
+                        for k, st in ((k, s.state()) for k, s in self.streams.items())},
+            "perturb_rngs": [r.bit_generator.state for r in self.perturb_rngs],
+            "envs": [env_state(e) for e in self.envs],
+            "obs": self.obs.copy(), "ou": self.ou.copy(), "ep_ret": self.ep_ret.copy(),
+            "ep_len": self.ep_len.copy(), "ep_hits": self.ep_hits.copy(),
+            "episodes": self.episodes.copy(), "rows": [list(r) for r in self.rows],
+        })
+        shared = {"step": self.step, "elapsed": self.elapsed, "seeds": list(self.seeds),
+                  "adam_steps": {opt: [t.clone() for t in getattr(L, opt).steps]
+                                 for opt in ("actor_opt", "critic_opt")},
+                  "replay_ptr": replay["ptr"], "replay_size": replay["size"],
+                  "stream_pos": {k: s.state()["pos"] for k, s in self.streams.items()}}
+        return {"shared": shared, "per_seed": per_seed}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        shared, ps = state["shared"], state["per_seed"]
+        if list(shared["seeds"]) != list(self.seeds):
+            raise ValueError(f"checkpoint holds seeds {shared['seeds']}, not {self.seeds}")
+        L = self.learner
+        for name in self._NETS:
+            getattr(L, name).load_state_dict(ps[name])
+        for opt in ("actor_opt", "critic_opt"):
+            getattr(L, opt).load_state_dict({**ps[opt], "steps": shared["adam_steps"][opt]})
+        L.alpha = np.array(ps["alpha"], dtype=np.float64)
+        L.param_sigma = np.array(ps["param_sigma"], dtype=np.float64)
+        L.last_distance = np.array(ps["last_distance"], dtype=np.float64)
+        self.replay.load_state({**ps["replay"], "ptr": shared["replay_ptr"],
+                                "size": shared["replay_size"]})
+        for k, stream in self.streams.items():
+            stream.load_state({**ps["streams"][k], "pos": shared["stream_pos"][k]})
+        for r, st in zip(self.perturb_rngs, ps["perturb_rngs"]):
+            r.bit_generator.state = st
+        for e, st in zip(self.envs, ps["envs"]):
+            load_env_state(e, st)
+        self.obs, self.ou = np.array(ps["obs"]), np.array(ps["ou"])
+        self.ep_ret, self.ep_len = np.array(ps["ep_ret"]), np.array(ps["ep_len"])
+        self.ep_hits, self.episodes = np.array(ps["ep_hits"]), np.array(ps["episodes"])
+        self.rows = [list(r) for r in ps["rows"]]
+        self.step, self.elapsed = int(shared["step"]), float(shared["elapsed"])
+
+    def close(self) -> None:
+        for e in self.envs:
+            e.close()
+
+
 def train_ddpg(
     cfg: DDPGConfig,
     make_env: Callable[[], gym.Env],
@@ -203,72 +401,7 @@ def train_ddpg(
     report_every: int = 1000,
 ) -> list[list[dict[str, Any]]]:
     """Train one DDPG variant on E = len(seeds) copies of ``make_env()``; rows per seed."""
-    envs = [make_env() for _ in seeds]
-    space = envs[0].action_space
-    obs_dim, act_dim = envs[0].observation_space.shape[0], space.shape[0]
-    learner = DDPGLearner(cfg, seeds, obs_dim, act_dim, float(np.max(space.high)))
-    replay = EnsembleReplay(len(seeds), min(cfg.buffer_size, cfg.total_steps), obs_dim,
-                            action_dim=act_dim)
-    replay_draws = rng.SeedStreams(seeds, rng.REPLAY, (cfg.batch_size,))
-    ou_draws = rng.SeedStreams(seeds, rng.NOISE, (act_dim,), kind="normal")
-    perturb_rngs = [np.random.default_rng([s, rng.NOISE + 10]) for s in seeds]
-    obs = np.stack([e.reset(seed=s)[0] for e, s in zip(envs, seeds)]).astype(np.float32)
-    for e, s in zip(envs, seeds):
-        e.action_space.seed(s)
-    n = len(seeds)
-    ou = np.zeros((n, act_dim))
-    rows: list[list[dict[str, Any]]] = [[] for _ in seeds]
-    ep_ret, ep_len, ep_hits = np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros(n, dtype=bool)
-    episodes = np.zeros(n, dtype=np.int64)
-    param = cfg.method == "ddpg-param"
-    all_members = np.arange(n)
-    if param:
-        learner.perturb(all_members, [r.standard_normal(learner.actor_param_count,
-                                                        dtype=np.float32) for r in perturb_rngs])
-    start = time.perf_counter()
-    for step in range(cfg.total_steps):
-        actions = learner.act(obs, perturbed=param)
-        if cfg.method == "ddpg-ou":
-            ou = ou_step(ou, cfg.ou_theta, cfg.ou_sigma, cfg.ou_dt, ou_draws.next())
-            actions = actions + ou
-        actions = np.clip(actions, space.low, space.high).astype(np.float32)
-        results = [e.step(a) for e, a in zip(envs, actions)]
-        next_obs = np.stack([r[0] for r in results]).astype(np.float32)
-        reward = np.array([r[1] for r in results], dtype=np.float64)
-        term = np.array([r[2] for r in results])
-        trunc = np.array([r[3] for r in results])
-        replay.add(obs, actions, reward, next_obs, term)
-        ep_ret += reward
-        ep_len += 1
-        ep_hits |= reward > 0
-        done = term | trunc
-        obs = next_obs
-        if done.any():
-            wall = round(time.perf_counter() - start, 3)
-            for k in np.flatnonzero(done):
-                episodes[k] += 1
-                rows[k].append({
-                    "step": step + 1, "episode": int(episodes[k]), "return": float(ep_ret[k]),
-                    "length": int(ep_len[k]), "success": int(ep_hits[k]), "epsilon": None,
-                    "alpha": float(learner.alpha[k]) if cfg.diversity else None,
-                    "distance": (float(learner.last_distance[k])
-                                 if cfg.diversity or param else None),
-                    "wall_time": wall,
-                })
-                obs[k] = envs[k].reset()[0]
-                ou[k] = 0.0
-            ep_ret[done], ep_len[done], ep_hits[done] = 0.0, 0, False
-            if param:
-                idx = np.flatnonzero(done)
-                learner.perturb(idx, [perturb_rngs[k].standard_normal(
-                    learner.actor_param_count, dtype=np.float32) for k in idx])
-        if step >= cfg.learning_starts:
-            batch = replay.sample(replay_draws.next())
-            learner.update(batch, step)
-            if param and step % cfg.param_adapt_every == 0:
-                learner.adapt_param_noise(batch["obs"])
-        if on_steps is not None and (step + 1) % report_every == 0:
-            on_steps(report_every)
-    for e in envs:
-        e.close()
-    return rows
+    trainer = DDPGTrainer(cfg, make_env, seeds)
+    trainer.run(on_steps=on_steps, report_every=report_every)
+    trainer.close()
+    return trainer.rows

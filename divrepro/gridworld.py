@@ -2,22 +2,21 @@
 
 from __future__ import annotations
 
-import json
 import sys
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
 
-from divrepro import locks, runs
+from divrepro import runs
 from divrepro.dqn import DQNConfig, DQNTrainer
 from divrepro.envs.gridworld import VecGridworld, default_max_steps
 from divrepro.errors import UserError
 from divrepro.presets import gridworld_config
-from divrepro.resumable import finish_runs, train_resumable
+from divrepro.resumable import finish_runs, run_seeds, train_resumable
+from divrepro.runs import SeedOutcome
 
 SECTION = "gridworld"
 DEFAULT_CHECKPOINT_EVERY = 10_000
@@ -69,14 +68,6 @@ def run_spec(
     }
 
 
-@dataclass
-class SeedOutcome:
-    seed: int
-    status: str  # "trained", "skipped" (already finished) or "busy" (locked by another process)
-    last10: float | None
-    path: Path
-
-
 def _stderr(msg: str) -> None:
     print(f"divrepro: {msg}", file=sys.stderr, flush=True)
 
@@ -107,28 +98,10 @@ def run_cell(
     cell = cell_name(reward, size)
     specs = {s: run_spec(reward, size, method, s, budget, cfg, obs) for s in seeds}
     paths = {s: runs.seed_dir(runs_dir, SECTION, cell, method, s) for s in seeds}
-    outcomes: dict[int, SeedOutcome] = {}
-
-    def finished(seed: int) -> bool:
-        if runs.run_status(paths[seed], specs[seed]) == "finished":
-            outcomes[seed] = SeedOutcome(seed, "skipped", _read_last10(paths[seed]), paths[seed])
-            return True
-        return False
-
-    todo = [s for s in seeds if not finished(s)]
-    groups = [todo] if batch and todo else [[s] for s in todo]
-    for group in groups:
-        with locks.locked([paths[s] for s in group], wait=wait_for_lock) as got:
-            for seed, ok in zip(group, got):
-                if not ok:
-                    outcomes[seed] = SeedOutcome(seed, "busy", None, paths[seed])
-            # another process may have finished a run while we waited for its lock
-            mine = [s for s, ok in zip(group, got) if ok and not finished(s)]
-            if mine:
-                results = train_group(runs_dir, reward, size, method, mine, budget, cfg,
-                                      on_steps, checkpoint_every, log, obs)
-                outcomes.update({o.seed: o for o in results})
-    return [outcomes[s] for s in seeds]
+    return run_seeds(
+        seeds, paths, specs, batch=batch, wait_for_lock=wait_for_lock,
+        train=lambda mine: train_group(runs_dir, reward, size, method, mine, budget, cfg,
+                                       on_steps, checkpoint_every, log, obs))
 
 
 def train_group(
@@ -161,7 +134,3 @@ def train_group(
                 extra=lambda k, path: runs.atomic_save_npy(path / "visits.npy", env.visits[k]))
     return [SeedOutcome(seed, "trained", runs.last_ten_average(trainer.rows[k]), path)
             for k, (seed, path) in enumerate(zip(seeds, paths))]
-
-
-def _read_last10(path: Path) -> float | None:
-    return json.loads((path / "result.json").read_text()).get("last10_return")

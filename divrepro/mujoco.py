@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -11,9 +10,11 @@ import gymnasium as gym
 import torch
 
 import divrepro.envs  # noqa: F401  (registers the sparse tasks)
-from divrepro import locks, runs
-from divrepro.ddpg import DDPGConfig, train_ddpg
+from divrepro import runs
+from divrepro.ddpg import DDPGConfig, DDPGTrainer
 from divrepro.errors import UserError
+from divrepro.resumable import finish_runs, run_seeds, train_resumable
+from divrepro.runs import SeedOutcome
 
 SECTION = "mujoco"
 # Thrower and Striker (gymnasium dropped them) need MJCF models of their own: not built yet.
@@ -50,30 +51,26 @@ def run_spec(task: str, method: str, seed: int, budget: str, cfg: DDPGConfig) ->
 def run_cell(
     runs_dir: Path, task: str, method: str, seeds: list[int], budget: str,
     steps: int | None = None, on_steps: Callable[[int], None] | None = None,
-) -> list[tuple[int, str, float | None]]:
-    """Train the unfinished seeds of one cell together; returns (seed, status, last10)."""
+    checkpoint_every: int = 10_000, wait_for_lock: bool = True,
+    log: Callable[[str], None] = lambda msg: None,
+) -> list[SeedOutcome]:
+    """Train the unfinished seeds of one cell together, resumably (as gridworld.run_cell)."""
     if task not in TASKS:
         raise UserError(f"unknown task {task!r}; choose from {', '.join(TASKS)} "
                         "(Thrower and Striker are not built yet)")
     cfg = mujoco_config(method, budget, task, steps)
     paths = {s: runs.seed_dir(runs_dir, SECTION, task, method, s) for s in seeds}
     specs = {s: run_spec(task, method, s, budget, cfg) for s in seeds}
-    todo = [s for s in seeds if runs.run_status(paths[s], specs[s]) != "finished"]
-    out: dict[int, tuple[int, str, float | None]] = {
-        s: (s, "skipped", None) for s in seeds if s not in todo}
-    if todo:
-        with locks.locked([paths[s] for s in todo], wait=True):
-            for s in todo:
-                runs.write_config(paths[s], specs[s])
-            torch.set_num_threads(1)
-            start = time.perf_counter()
-            report = (lambda k: on_steps(k * len(todo))) if on_steps is not None else None
-            rows = train_ddpg(cfg, lambda: gym.make(TASKS[task]), todo, on_steps=report)
-            wall = time.perf_counter() - start
-            for k, s in enumerate(todo):
-                runs.write_progress(paths[s], rows[k])
-                runs.write_result(paths[s], rows[k], {
-                    "steps": cfg.total_steps, "wall_time_s": round(wall, 2),
-                    "batched_seeds": len(todo), "steps_per_s": round(cfg.total_steps / wall, 1)})
-                out[s] = (s, "trained", runs.last_ten_average(rows[k]))
-    return [out[s] for s in seeds]
+
+    def train(mine: list[int]) -> list[SeedOutcome]:
+        torch.set_num_threads(1)
+        trainer = DDPGTrainer(cfg, lambda: gym.make(TASKS[task]), mine)
+        group = [paths[s] for s in mine]
+        train_resumable(trainer, group, [specs[s] for s in mine],
+                        f"{task} {method} seeds {mine}", checkpoint_every, on_steps, log)
+        finish_runs(trainer, group, cfg.total_steps, len(mine))
+        trainer.close()
+        return [SeedOutcome(s, "trained", runs.last_ten_average(trainer.rows[k]), paths[s])
+                for k, s in enumerate(mine)]
+
+    return run_seeds(seeds, paths, specs, train, wait_for_lock=wait_for_lock)

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Protocol
 
-from divrepro import checkpoint, runs
+from divrepro import checkpoint, locks, runs
 
 
 class Trainer(Protocol):
@@ -116,3 +116,38 @@ def finish_runs(
         })
         checkpoint.remove(path)
         runs.append_history(path, "finish", trainer.step)
+
+
+def run_seeds(
+    seeds: list[int],
+    paths: dict[int, Path],
+    specs: dict[int, dict[str, Any]],
+    train: Callable[[list[int]], list[runs.SeedOutcome]],
+    batch: bool = True,
+    wait_for_lock: bool = True,
+) -> list[runs.SeedOutcome]:
+    """Skip finished seeds, lock the rest, and ``train`` the ones this process holds.
+
+    Seeds train together when ``batch``, else one at a time. A directory with a different
+    config raises UserError before anything trains; one locked by another process is waited
+    for (``wait_for_lock``) or reported "busy"; one finished meanwhile is skipped.
+    """
+    outcomes: dict[int, runs.SeedOutcome] = {}
+
+    def finished(seed: int) -> bool:
+        if runs.run_status(paths[seed], specs[seed]) == "finished":
+            outcomes[seed] = runs.SeedOutcome(seed, "skipped", runs.read_last10(paths[seed]),
+                                              paths[seed])
+            return True
+        return False
+
+    todo = [s for s in seeds if not finished(s)]
+    for group in ([todo] if batch and todo else [[s] for s in todo]):
+        with locks.locked([paths[s] for s in group], wait=wait_for_lock) as got:
+            for seed, ok in zip(group, got):
+                if not ok:
+                    outcomes[seed] = runs.SeedOutcome(seed, "busy", None, paths[seed])
+            mine = [s for s, ok in zip(group, got) if ok and not finished(s)]
+            if mine:
+                outcomes.update({o.seed: o for o in train(mine)})
+    return [outcomes[s] for s in seeds]

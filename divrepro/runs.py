@@ -18,6 +18,7 @@ import os
 import platform
 import subprocess
 import tempfile
+from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -30,6 +31,18 @@ from divrepro.errors import UserError
 PROGRESS_COLUMNS = (
     "step", "episode", "return", "length", "success", "epsilon", "alpha", "distance", "wall_time",
 )
+
+
+@dataclass
+class SeedOutcome:
+    seed: int
+    status: str  # "trained", "skipped" (already finished) or "busy" (locked by another process)
+    last10: float | None
+    path: Path
+
+
+def read_last10(path: Path) -> float | None:
+    return json.loads((path / "result.json").read_text()).get("last10_return")
 
 
 def seed_dir(runs_dir: Path, section: str, cell: str, method: str, seed: int) -> Path:

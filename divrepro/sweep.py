@@ -24,9 +24,8 @@ from divrepro.errors import UserError
 
 @dataclass(frozen=True)
 class Task:
-    section: str
-    reward: str
-    size: int
+    section: str  # "gridworld" or "mujoco"
+    cell: str  # "<reward>-<size>" for the gridworld, the task name for MuJoCo
     method: str
     seeds: tuple[int, ...]
     budget: str
@@ -36,13 +35,19 @@ class Task:
 
     @property
     def name(self) -> str:
-        return f"{self.reward}-{self.size} {self.method}"
+        return f"{self.cell} {self.method}"
 
     def total_steps(self) -> int:
-        from divrepro.presets import gridworld_steps
+        if self.steps is not None:
+            per_seed = self.steps
+        elif self.section == "gridworld":
+            from divrepro.presets import gridworld_steps
 
-        per_seed = self.steps if self.steps is not None else gridworld_steps(self.budget,
-                                                                            self.size)
+            per_seed = gridworld_steps(self.budget, int(self.cell.rsplit("-", 1)[1]))
+        else:
+            from divrepro.mujoco import mujoco_steps
+
+            per_seed = mujoco_steps(self.budget, self.cell)
         return per_seed * len(self.seeds)
 
 
@@ -50,23 +55,38 @@ def gridworld_tasks(
     sizes: list[int], rewards: list[str], methods: list[str], seeds: list[int], budget: str,
     steps: int | None, runs_dir: Path, checkpoint_every: int,
 ) -> list[Task]:
-    return [Task("gridworld", r, s, m, tuple(seeds), budget, steps, str(runs_dir),
+    return [Task("gridworld", f"{r}-{s}", m, tuple(seeds), budget, steps, str(runs_dir),
                  checkpoint_every) for r in rewards for s in sizes for m in methods]
+
+
+def mujoco_tasks(
+    tasks: list[str], methods: list[str], seeds: list[int], budget: str, steps: int | None,
+    runs_dir: Path, checkpoint_every: int,
+) -> list[Task]:
+    return [Task("mujoco", t, m, tuple(seeds), budget, steps, str(runs_dir), checkpoint_every)
+            for t in tasks for m in methods]
 
 
 def run_task(task: Task, wait_for_lock: bool, progress: Any = None) -> dict[str, Any]:
     """Run one task in this process; returns {"task", "outcomes": [(seed, status, last10)]}."""
-    from divrepro.gridworld import run_cell
-
     on_steps = None
     if progress is not None:
         def on_steps(k: int) -> None:
             progress.put((task.name, k))
 
-    outcomes = run_cell(Path(task.runs_dir), task.reward, task.size, task.method,
-                        list(task.seeds), task.budget, task.steps, batch=True,
-                        on_steps=on_steps, checkpoint_every=task.checkpoint_every,
-                        wait_for_lock=wait_for_lock, log=lambda msg: None)
+    common = {"on_steps": on_steps, "checkpoint_every": task.checkpoint_every,
+              "wait_for_lock": wait_for_lock, "log": lambda msg: None}
+    if task.section == "gridworld":
+        from divrepro import gridworld
+
+        reward, size = task.cell.rsplit("-", 1)
+        outcomes = gridworld.run_cell(Path(task.runs_dir), reward, int(size), task.method,
+                                      list(task.seeds), task.budget, task.steps, **common)
+    else:
+        from divrepro import mujoco
+
+        outcomes = mujoco.run_cell(Path(task.runs_dir), task.cell, task.method,
+                                   list(task.seeds), task.budget, task.steps, **common)
     return {"task": asdict(task),
             "outcomes": [(o.seed, o.status, o.last10) for o in outcomes]}
 

@@ -166,3 +166,31 @@ def test_all_checkpoints_corrupt_restarts_from_scratch(tmp_path):
     ref = pd.read_csv(_reference(tmp_path) / "progress.csv").drop(columns="wall_time")
     pd.testing.assert_frame_equal(pd.read_csv(seed0 / "progress.csv").drop(columns="wall_time"),
                                   ref)
+
+
+@pytest.mark.parametrize("method", ["ddpg-ou", "ddpg-param", "ddpg-div-dis"])
+def test_ddpg_resume_is_bit_identical(method):
+    import gymnasium as gym
+
+    import divrepro.envs  # noqa: F401
+    from divrepro.ddpg import DDPGConfig, DDPGTrainer
+
+    cfg = DDPGConfig(method=method, total_steps=500, learning_starts=100)
+
+    def make():
+        return DDPGTrainer(cfg, lambda: gym.make("divrepro/SparseReacher-v0"), [0, 1])
+
+    whole = make()
+    whole.run()
+    part = make()
+    part.run(until=237)
+    state = part.state_dict()
+    pieces = [checkpoint.decode(checkpoint.encode(checkpoint.split(state, k))) for k in (0, 1)]
+    resumed = make()
+    resumed.load_state_dict(checkpoint.merge(pieces))
+    resumed.run()
+    for got, want in zip(resumed.rows, whole.rows):
+        pd.testing.assert_frame_equal(pd.DataFrame(got).drop(columns="wall_time"),
+                                      pd.DataFrame(want).drop(columns="wall_time"))
+    for a, b in zip(resumed.learner.actor.parameters(), whole.learner.actor.parameters()):
+        assert torch.equal(a, b)

@@ -112,3 +112,17 @@ def test_ray_sweep_survives_a_killed_worker(ray_head, tmp_path):
     run_cell(ref, "sparse", 8, method, [0, 1], "smoke", steps=5000, log=lambda m: None)
     pd.testing.assert_frame_equal(_progress(victim),
                                   _progress(ref / "gridworld" / "sparse-8" / method / "seed-0"))
+
+
+def test_mujoco_sweep_then_rerun_skips_everything(tmp_path):
+    runs = tmp_path / "runs"
+    cmd = [sys.executable, "-m", "divrepro.cli", "sweep", "mujoco", "--task", "SparseReacher",
+           "--method", "ddpg-div-dis", "--method", "ddpg-ou", "--seeds", "2", "--steps", "300",
+           "--checkpoint-every", "100", "--runs-dir", str(runs), "--workers", "2"]
+    r = subprocess.run(cmd, env=ENV, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert "4 runs trained" in r.stdout + r.stderr
+    r = subprocess.run(cmd, env=ENV, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0 and "0 runs trained, 4 already finished" in r.stdout + r.stderr
+    for d in runs.glob("mujoco/*/*/seed-*"):
+        assert _history(d) == ["start", "finish"]
