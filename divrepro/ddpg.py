@@ -24,9 +24,8 @@ from divrepro import rng
 from divrepro.diversity import (
     action_mse,
     clip_distance,
-    distance_based_alpha,
     diversity_loss,
-    linear_alpha,
+    scheduled_alpha,
 )
 from divrepro.nets import EnsembleMLP, seed_generators
 from divrepro.optim import LeanAdam
@@ -170,12 +169,10 @@ class DDPGLearner:
             loss_a = diversity_loss(loss_a, clip_distance(distance, cfg.clip_c), alpha)
             mean_distance = distance.detach().mean(dim=-1).numpy().astype(np.float64)
             self.last_distance = mean_distance
-            if cfg.diversity == "distance":
-                self.alpha = np.clip(distance_based_alpha(self.alpha, mean_distance, cfg.delta),
-                                     cfg.alpha_min, cfg.alpha_max)
-            else:
-                decay = int(cfg.alpha_decay_fraction * cfg.total_steps)
-                self.alpha = np.full(self.n, linear_alpha(step, cfg.alpha_init, decay))
+            self.alpha = scheduled_alpha(
+                cfg.diversity, self.alpha, mean_distance, step, delta=cfg.delta,
+                alpha_min=cfg.alpha_min, alpha_max=cfg.alpha_max, alpha_init=cfg.alpha_init,
+                decay_steps=int(cfg.alpha_decay_fraction * cfg.total_steps))
         self.actor_opt.zero_grad()
         loss_a.sum().backward()
         self.actor_opt.step()

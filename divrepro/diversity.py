@@ -120,3 +120,19 @@ def linear_schedule(step: int, start: float, end: float, duration: int) -> float
         return end
     frac = min(1.0, step / duration)
     return start + frac * (end - start)
+
+
+def scheduled_alpha(
+    rule: str, alpha: np.ndarray, mean_distance: np.ndarray, step: int, *, delta: float,
+    alpha_min: float, alpha_max: float, alpha_init: float, decay_steps: int,
+) -> np.ndarray:
+    """alpha for the next update, per seed: (E,) -> (E,).
+
+    ``distance``: Eq. (8), kept in [alpha_min, alpha_max] (the rule is multiplicative and
+    would otherwise overflow or vanish over a long run); ``linear``: :func:`linear_alpha`.
+    """
+    if rule == "distance":
+        return np.clip(distance_based_alpha(alpha, mean_distance, delta), alpha_min, alpha_max)
+    if rule == "linear":
+        return np.full(len(alpha), linear_alpha(step, alpha_init, decay_steps))
+    raise ValueError(f"rule must be 'distance' or 'linear', got {rule!r}")

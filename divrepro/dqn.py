@@ -24,10 +24,9 @@ import torch
 from divrepro import rng
 from divrepro.diversity import (
     clip_distance,
-    distance_based_alpha,
     diversity_loss,
-    linear_alpha,
     linear_schedule,
+    scheduled_alpha,
     softmax_policy_kl,
 )
 from divrepro.nets import EnsembleMLP, seed_generators
@@ -164,11 +163,10 @@ class DQNLearner:
     def next_alpha(self, mean_distance: np.ndarray, step: int) -> np.ndarray:
         """alpha for the next update: Eq. (8) (bounded) or the linear schedule."""
         cfg = self.cfg
-        if cfg.diversity == "distance":
-            alpha = distance_based_alpha(self.alpha, mean_distance, cfg.delta)
-            return np.clip(alpha, cfg.alpha_min, cfg.alpha_max)
-        decay = int(cfg.alpha_decay_fraction * cfg.total_steps)
-        return np.full(self.n, linear_alpha(step, cfg.alpha_init, decay))
+        return scheduled_alpha(
+            cfg.diversity, self.alpha, mean_distance, step, delta=cfg.delta,
+            alpha_min=cfg.alpha_min, alpha_max=cfg.alpha_max, alpha_init=cfg.alpha_init,
+            decay_steps=int(cfg.alpha_decay_fraction * cfg.total_steps))
 
     def sync_target(self) -> None:
         self.target.load_state_dict(self.online.state_dict())

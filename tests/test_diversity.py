@@ -91,3 +91,15 @@ def test_action_mse_eq6():
     a = torch.tensor([[1.0, -1.0]])
     prior = torch.tensor([[0.0, 1.0]])
     assert action_mse(a, prior).item() == pytest.approx((1 + 4) / 2)
+
+
+def test_scheduled_alpha_rules():
+    from divrepro.diversity import scheduled_alpha
+
+    kw = {"delta": 0.1, "alpha_min": 0.5, "alpha_max": 1.005, "alpha_init": 2.0,
+          "decay_steps": 10}
+    out = scheduled_alpha("distance", np.array([1.0, 0.5]), np.array([0.0, 1.0]), 3, **kw)
+    assert out.tolist() == pytest.approx([1.005, 0.5])  # clipped at both bounds
+    assert scheduled_alpha("linear", np.zeros(2), np.zeros(2), 5, **kw).tolist() == [1.0, 1.0]
+    with pytest.raises(ValueError):
+        scheduled_alpha("cubic", np.zeros(1), np.zeros(1), 0, **kw)
