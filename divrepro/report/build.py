@@ -1,0 +1,102 @@
+"""``divrepro report``: tables, figures, index.html and README.md from whatever runs exist."""
+
+from __future__ import annotations
+
+import html
+from pathlib import Path
+
+from divrepro.errors import UserError
+from divrepro.report import figures
+from divrepro.report.claims import claim_frame, claims_markdown, verdict_frame
+from divrepro.report.load import find_runs
+from divrepro.report.table1 import table1_frame, table1_latex, table1_markdown
+from divrepro.runs import atomic_write_text
+
+
+def _prepare(out: Path) -> tuple[Path, Path]:
+    tables, figs = out / "tables", out / "figures"
+    try:
+        tables.mkdir(parents=True, exist_ok=True)
+        figs.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise UserError(f"cannot write report to {out}: {err.strerror}") from err
+    return tables, figs
+
+
+def _md_table_to_html(md: str) -> str:
+    parts, in_table = [], False
+    for line in md.splitlines():
+        if line.startswith("|"):
+            cells = [c.strip() for c in line.strip("|").split("|")]
+            if set("".join(cells)) <= set("-"):
+                continue
+            tag = "th" if not in_table else "td"
+            if not in_table:
+                parts.append("<table>")
+                in_table = True
+            parts.append("<tr>" + "".join(f"<{tag}>{html.escape(c)}</{tag}>" for c in cells)
+                         + "</tr>")
+        else:
+            if in_table:
+                parts.append("</table>")
+                in_table = False
+            if line.startswith("## "):
+                parts.append(f"<h3>{html.escape(line[3:])}</h3>")
+            elif line.startswith("# "):
+                parts.append(f"<h2>{html.escape(line[2:])}</h2>")
+            elif line.strip():
+                parts.append(f"<p>{html.escape(line)}</p>")
+    if in_table:
+        parts.append("</table>")
+    return "\n".join(parts)
+
+
+def build_report(runs_dir: Path, out: Path, pages: bool = True) -> list[Path]:
+    """Read every finished run below ``runs_dir`` and write the report into ``out``.
+
+    ``pages=False`` writes only ``tables/`` and ``figures/`` (how the committed copies at the
+    repository's top level are regenerated without touching its README.md).
+    """
+    runs = find_runs(runs_dir)
+    tables_dir, figs_dir = _prepare(Path(out))
+    written: list[Path] = []
+
+    df = table1_frame(runs)
+    md = table1_markdown(df)
+    for name, text in (("table1.md", md), ("table1.tex", table1_latex(df)),
+                       ("table1.csv", df.to_csv(index=False, float_format="%.4f"))):
+        atomic_write_text(tables_dir / name, text)
+        written.append(tables_dir / name)
+
+    claims = claims_markdown(runs)
+    for name, text in (("claims.md", claims),
+                       ("verdicts.csv", verdict_frame(runs).to_csv(index=False,
+                                                                   float_format="%.4f")),
+                       ("claims.csv", claim_frame(runs).to_csv(index=False,
+                                                               float_format="%.4f"))):
+        atomic_write_text(tables_dir / name, text)
+        written.append(tables_dir / name)
+
+    images = (figures.heatmaps(runs, figs_dir) + figures.learning_curves(runs, figs_dir)
+              + figures.mujoco_curves(runs, figs_dir))
+    written += images
+
+    if not pages:
+        return written
+    rel = [p.relative_to(out) for p in images]
+    readme = [f"# divrepro report", "", f"Built from {len(runs)} finished runs in `{runs_dir}`.",
+              "", md, "", claims, "", "## Figures", ""] + [f"![{p.stem}]({p.as_posix()})" for p in rel]
+    atomic_write_text(Path(out) / "README.md", "\n".join(readme) + "\n")
+    page = ["<!doctype html><html><head><meta charset='utf-8'><title>divrepro report</title>",
+            "<style>body{font-family:sans-serif;max-width:1200px;margin:2em auto}"
+            "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;"
+            "padding:4px 8px}img{max-width:100%}</style></head><body>",
+            "<h1>divrepro report</h1>",
+            f"<p>Built from {len(runs)} finished runs in <code>{html.escape(str(runs_dir))}"
+            "</code>.</p>", _md_table_to_html(md), _md_table_to_html(claims), "<h2>Figures</h2>"]
+    page += [f"<figure><img src='{p.as_posix()}' alt='{p.stem}'><figcaption>{p.stem}"
+             "</figcaption></figure>" for p in rel]
+    page.append("</body></html>")
+    atomic_write_text(Path(out) / "index.html", "\n".join(page) + "\n")
+    written += [Path(out) / "README.md", Path(out) / "index.html"]
+    return written

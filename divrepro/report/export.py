@@ -1,0 +1,37 @@
+"""``divrepro export``: a compact copy of finished runs, small enough to commit.
+
+Keeps config.json and result.json, gzips progress.csv and stores visits as compressed npz;
+``divrepro report`` reads either form.
+"""
+
+from __future__ import annotations
+
+import gzip
+import io
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from divrepro.report.load import find_runs
+from divrepro.runs import atomic_write_bytes
+
+
+def export_runs(runs_dir: Path, out: Path) -> int:
+    """Copy every finished run below ``runs_dir`` to the same relative path below ``out``."""
+    runs = find_runs(runs_dir)
+    for run in runs:
+        dest = Path(out) / run.path.relative_to(runs_dir)
+        dest.mkdir(parents=True, exist_ok=True)
+        for name in ("config.json", "result.json"):
+            shutil.copyfile(run.path / name, dest / name)
+        csv = run.path / "progress.csv"
+        if csv.exists():
+            atomic_write_bytes(dest / "progress.csv.gz", gzip.compress(csv.read_bytes(), 9,
+                                                                       mtime=0))
+        visits = run.visits()
+        if visits is not None:
+            buf = io.BytesIO()
+            np.savez_compressed(buf, visits=visits)
+            atomic_write_bytes(dest / "visits.npz", buf.getvalue())
+    return len(runs)

@@ -1,0 +1,149 @@
+"""Fig. 2-style state-visitation heatmaps and median/IQR learning curves."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.colors import LogNorm  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
+
+from divrepro.envs.gridworld import deceptive_bounds  # noqa: E402
+
+from divrepro.paper import METHOD_LABELS  # noqa: E402
+from divrepro.report.load import Run  # noqa: E402
+from divrepro.stats import curve_on_grid, median_iqr, running_last_k_mean  # noqa: E402
+
+COLORS = {"dqn": "tab:blue", "noisy-dqn": "tab:orange", "div-dqn": "tab:green",
+          "div-dqn-linear": "tab:olive"}
+
+
+def _gridworld_groups(runs: list[Run]) -> dict[tuple[str, int], dict[str, list[Run]]]:
+    groups: dict[tuple[str, int], dict[str, list[Run]]] = {}
+    for run in runs:
+        if run.section == "gridworld":
+            key = (run.spec["env"]["reward"], int(run.spec["env"]["size"]))
+            groups.setdefault(key, {}).setdefault(run.method, []).append(run)
+    return groups
+
+
+def _method_order(methods: list[str]) -> list[str]:
+    known = [m for m in COLORS if m in methods]
+    return known + sorted(set(methods) - set(known))
+
+
+def heatmaps(runs: list[Run], out_dir: Path) -> list[Path]:
+    """One figure per (reward, size): methods side by side, a log colour scale shared in it."""
+    written = []
+    for (reward, size), by_method in sorted(_gridworld_groups(runs).items()):
+        methods = _method_order(list(by_method))
+        counts = {m: sum(r.visits() for r in by_method[m]) for m in methods}
+        vmax = max(float(c.max()) for c in counts.values())
+        norm = LogNorm(vmin=1, vmax=max(vmax, 10))
+        fig, axes = plt.subplots(1, len(methods), figsize=(4 * len(methods) + 1, 4.2),
+                                 squeeze=False)
+        for ax, m in zip(axes[0], methods):
+            c = np.ma.masked_equal(counts[m], 0)
+            im = ax.imshow(c, norm=norm, cmap="viridis", interpolation="nearest")
+            covered = (counts[m] > 0).mean()
+            ax.set_title(f"{METHOD_LABELS.get(m, m)} ({len(by_method[m])} seeds)\n"
+                         f"{covered:.0%} of cells visited", fontsize=10)
+            ax.set_xticks([])
+            ax.set_yticks([])
+            ax.set_facecolor("black")
+            if reward == "deceptive":
+                lo, hi = deceptive_bounds(size)
+                ax.add_patch(Rectangle((lo - 0.5, lo - 0.5), hi - lo, hi - lo, fill=False,
+                                       edgecolor="orange", linestyle="--", linewidth=1))
+            ax.plot([0], [0], "s", color="white", markersize=4)
+            ax.plot([size - 1], [size - 1], "*", color="red", markersize=8)
+        fig.colorbar(im, ax=axes[0].tolist(), shrink=0.85, label="visits (summed over seeds)")
+        fig.suptitle(f"State visitation, {reward} {size}x{size} (start: white square, goal: red "
+                     "star, deceptive area dashed, never visited: black)", fontsize=10)
+        path = out_dir / f"heatmap_{reward}_{size}.png"
+        fig.savefig(path, dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+def learning_curves(runs: list[Run], out_dir: Path, points: int = 100) -> list[Path]:
+    """Median and IQR over seeds of the last-ten-episode average return, one panel per cell."""
+    groups = _gridworld_groups(runs)
+    if not groups:
+        return []
+    rewards = sorted({k[0] for k in groups})
+    sizes = sorted({k[1] for k in groups})
+    fig, axes = plt.subplots(len(rewards), len(sizes), figsize=(4.5 * len(sizes),
+                             3.4 * len(rewards)), squeeze=False)
+    for i, reward in enumerate(rewards):
+        for j, size in enumerate(sizes):
+            ax = axes[i][j]
+            by_method = groups.get((reward, size), {})
+            for m in _method_order(list(by_method)):
+                seeds = by_method[m]
+                total = max(int(r.result.get("steps", r.progress["step"].max())) for r in seeds)
+                grid = np.linspace(0, total, points)
+                curves = np.stack([
+                    curve_on_grid(r.progress["step"].to_numpy(),
+                                  running_last_k_mean(r.progress["return"].to_numpy()), grid)
+                    for r in seeds])
+                med, lo, hi = median_iqr(curves)
+                color = COLORS.get(m)
+                ax.plot(grid, med, color=color, label=f"{METHOD_LABELS.get(m, m)} "
+                        f"(n={len(seeds)})")
+                ax.fill_between(grid, lo, hi, color=color, alpha=0.2)
+            ax.set_title(f"{reward} {size}x{size}", fontsize=10)
+            ax.set_xlabel("env steps")
+            ax.set_ylabel("last-10-episode return")
+            ax.set_ylim(-0.05, 1.05)
+            if by_method:
+                ax.legend(fontsize=7, loc="upper left")
+    fig.suptitle("Gridworld: median and IQR over seeds\nof the last-10-episode return",
+                 fontsize=10)
+    fig.tight_layout()
+    path = out_dir / "gridworld_curves.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return [path]
+
+
+DDPG_COLORS = {"ddpg-ou": "tab:blue", "ddpg-param": "tab:orange", "ddpg-div-linear": "tab:olive",
+               "ddpg-div-dis": "tab:green"}
+
+
+def mujoco_curves(runs: list[Run], out_dir: Path, points: int = 100) -> list[Path]:
+    """Fig. 5 layout: one panel per task, median and IQR over seeds of the last-10 return."""
+    groups: dict[str, dict[str, list[Run]]] = {}
+    for run in runs:
+        if run.section == "mujoco":
+            groups.setdefault(run.spec["env"]["task"], {}).setdefault(run.method, []).append(run)
+    if not groups:
+        return []
+    tasks = sorted(groups)
+    fig, axes = plt.subplots(1, len(tasks), figsize=(4.5 * len(tasks), 3.4), squeeze=False)
+    for ax, task in zip(axes[0], tasks):
+        for m in [m for m in DDPG_COLORS if m in groups[task]]:
+            seeds = groups[task][m]
+            total = max(int(r.result.get("steps", r.progress["step"].max())) for r in seeds)
+            grid = np.linspace(0, total, points)
+            curves = np.stack([curve_on_grid(r.progress["step"].to_numpy(),
+                               running_last_k_mean(r.progress["return"].to_numpy()), grid)
+                               for r in seeds])
+            med, lo, hi = median_iqr(curves)
+            ax.plot(grid, med, color=DDPG_COLORS[m], label=f"{m} (n={len(seeds)})")
+            ax.fill_between(grid, lo, hi, color=DDPG_COLORS[m], alpha=0.2)
+        ax.set_title(task, fontsize=10)
+        ax.set_xlabel("env steps")
+        ax.set_ylabel("last-10-episode return")
+        ax.legend(fontsize=7)
+    fig.suptitle("MuJoCo: median and IQR over seeds", fontsize=10)
+    fig.tight_layout()
+    path = out_dir / "mujoco_curves.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return [path]

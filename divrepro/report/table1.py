@@ -1,0 +1,107 @@
+"""Table 1 (gridworld): ours beside the paper's, as csv, markdown and LaTeX."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from divrepro.paper import METHOD_LABELS, TABLE1
+from divrepro.presets import GRIDWORLD_METHODS, GRIDWORLD_SIZES
+from divrepro.report.load import Run
+
+REWARD_ORDER = ("deceptive", "sparse")
+
+
+def table1_frame(runs: list[Run]) -> pd.DataFrame:
+    """One row per (reward, size, method) cell: seeds, mean/sd/min/max of last-ten averages.
+
+    Cells of the paper's table with no runs are kept, with NaN values and n_seeds 0.
+    """
+    values: dict[tuple[str, int, str], list[float]] = {}
+    for run in runs:
+        if run.section != "gridworld":
+            continue
+        key = (run.spec["env"]["reward"], int(run.spec["env"]["size"]), run.method)
+        ret = run.progress["return"].to_numpy()
+        if len(ret):
+            values.setdefault(key, []).append(float(ret[-10:].mean()))
+    keys = set(values) | set(TABLE1)
+    sizes = sorted({k[1] for k in keys} | set(GRIDWORLD_SIZES))
+    methods = list(GRIDWORLD_METHODS) + sorted({k[2] for k in keys} - set(GRIDWORLD_METHODS))
+    rows = []
+    for reward in REWARD_ORDER:
+        for size in sizes:
+            for method in methods:
+                key = (reward, size, method)
+                if key not in values and key not in TABLE1:
+                    continue
+                v = np.array(values.get(key, []))
+                rows.append({
+                    "reward": reward, "size": size, "method": method, "n_seeds": len(v),
+                    "mean": v.mean() if len(v) else np.nan,
+                    "sd": v.std(ddof=1) if len(v) > 1 else np.nan,
+                    "min": v.min() if len(v) else np.nan,
+                    "max": v.max() if len(v) else np.nan,
+                    "paper": TABLE1.get(key, np.nan),
+                })
+    return pd.DataFrame(rows)
+
+
+def _cell(row: pd.Series) -> str:
+    if row["n_seeds"] == 0:
+        ours = "-"
+    elif np.isnan(row["sd"]):
+        ours = f"{row['mean']:.3f} (n=1)"
+    else:
+        ours = f"{row['mean']:.3f} ± {row['sd']:.3f} (n={row['n_seeds']})"
+    paper = "-" if np.isnan(row["paper"]) else f"{row['paper']:.3f}"
+    return f"{ours} [paper {paper}]"
+
+
+def table1_markdown(df: pd.DataFrame) -> str:
+    out = ["# Table 1: average return over the last ten episodes", "",
+           "Ours: mean ± sd over seeds of each seed's last-ten-episode average (n = seeds); "
+           "the paper's value in brackets. '-' = no runs.", ""]
+    for reward in REWARD_ORDER:
+        part = df[df.reward == reward]
+        if part.empty:
+            continue
+        sizes = sorted(part["size"].unique())
+        out += [f"## {reward.capitalize()} reward", "",
+                "| method | " + " | ".join(f"{s}x{s}" for s in sizes) + " |",
+                "|---" * (len(sizes) + 1) + "|"]
+        for method in part["method"].unique():
+            cells = []
+            for s in sizes:
+                r = part[(part["size"] == s) & (part.method == method)]
+                cells.append(_cell(r.iloc[0]) if len(r) else "-")
+            out.append(f"| {METHOD_LABELS.get(method, method)} | " + " | ".join(cells) + " |")
+        out.append("")
+    return "\n".join(out)
+
+
+def table1_latex(df: pd.DataFrame) -> str:
+    lines = ["% Table 1 reproduction: ours (mean $\\pm$ sd over seeds) / paper", ""]
+    for reward in REWARD_ORDER:
+        part = df[df.reward == reward]
+        if part.empty:
+            continue
+        sizes = sorted(part["size"].unique())
+        lines += ["\\begin{tabular}{l" + "c" * len(sizes) + "}", "\\toprule",
+                  f"\\multicolumn{{{len(sizes) + 1}}}{{c}}{{{reward.capitalize()} Reward}} \\\\",
+                  "\\midrule",
+                  " & " + " & ".join(f"${s}\\times{s}$" for s in sizes) + " \\\\", "\\midrule"]
+        for method in part["method"].unique():
+            cells = []
+            for s in sizes:
+                r = part[(part["size"] == s) & (part.method == method)]
+                if not len(r) or r.iloc[0]["n_seeds"] == 0:
+                    cells.append("-")
+                    continue
+                row = r.iloc[0]
+                sd = "" if np.isnan(row["sd"]) else f" $\\pm$ {row['sd']:.3f}"
+                paper = "-" if np.isnan(row["paper"]) else f"{row['paper']:.3f}"
+                cells.append(f"{row['mean']:.3f}{sd} / {paper}")
+            lines.append(f"{METHOD_LABELS.get(method, method)} & " + " & ".join(cells) + " \\\\")
+        lines += ["\\bottomrule", "\\end{tabular}", ""]
+    return "\n".join(lines)
