@@ -84,8 +84,9 @@ def build_report(runs_dir: Path, out: Path, pages: bool = True) -> list[Path]:
     if not pages:
         return written
     rel = [p.relative_to(out) for p in images]
-    readme = [f"# divrepro report", "", f"Built from {len(runs)} finished runs in `{runs_dir}`.",
-              "", md, "", claims, "", "## Figures", ""] + [f"![{p.stem}]({p.as_posix()})" for p in rel]
+    readme = ["# divrepro report", "", f"Built from {len(runs)} finished runs in `{runs_dir}`.",
+              "", md, "", claims, "", "## Figures", ""]
+    readme += [f"![{p.stem}]({p.as_posix()})" for p in rel]
     atomic_write_text(Path(out) / "README.md", "\n".join(readme) + "\n")
     page = ["<!doctype html><html><head><meta charset='utf-8'><title>divrepro report</title>",
             "<style>body{font-family:sans-serif;max-width:1200px;margin:2em auto}"

@@ -13,7 +13,6 @@ from matplotlib.colors import LogNorm  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
 from divrepro.envs.gridworld import deceptive_bounds  # noqa: E402
-
 from divrepro.paper import METHOD_LABELS  # noqa: E402
 from divrepro.report.load import Run  # noqa: E402
 from divrepro.stats import curve_on_grid, median_iqr, running_last_k_mean  # noqa: E402
