@@ -376,10 +376,7 @@ def sweep_gridworld(
     """Every cell of Table 1: finished runs skipped, partial ones resumed, in parallel."""
     from divrepro.sweep import gridworld_tasks
 
-    if launcher not in ("local", "ray"):
-        raise UserError(f"unknown --launcher {launcher!r}; choose local or ray")
-    if workers < 1 or checkpoint_every < 1:
-        raise UserError("--workers and --checkpoint-every must be at least 1")
+    check_sweep_args(launcher, workers, checkpoint_every)
     sizes, rewards, methods, seed_list = gridworld_selection(
         size, reward, method, seeds, seed, budget, steps, runs_dir)
     tasks = gridworld_tasks(sizes, rewards, methods, seed_list, budget, steps,
@@ -424,15 +421,21 @@ def sweep_mujoco(
             raise UserError(f"unknown --method {m!r}; choose from {', '.join(METHODS)}")
     if budget not in ("smoke", "paper"):
         raise UserError(f"unknown --budget {budget!r}; choose smoke or paper")
-    if launcher not in ("local", "ray"):
-        raise UserError(f"unknown --launcher {launcher!r}; choose local or ray")
-    if workers < 1 or checkpoint_every < 1 or (steps is not None and steps < 1):
-        raise UserError("--workers, --checkpoint-every and --steps must be at least 1")
+    check_sweep_args(launcher, workers, checkpoint_every)
+    if steps is not None and steps < 1:
+        raise UserError(f"--steps must be at least 1, got {steps}")
     seed_list = resolve_seeds(seeds, seed, 3)
     check_writable(runs_dir)
     run_sweep("mujoco", mujoco_tasks(tasks, methods, seed_list, budget, steps,
                                      runs_dir.resolve(), checkpoint_every),
               launcher, address, workers, cpus_per_task, gpus_per_task)
+
+
+def check_sweep_args(launcher: str, workers: int, checkpoint_every: int) -> None:
+    if launcher not in ("local", "ray"):
+        raise UserError(f"unknown --launcher {launcher!r}; choose local or ray")
+    if workers < 1 or checkpoint_every < 1:
+        raise UserError("--workers and --checkpoint-every must be at least 1")
 
 
 def run_sweep(section: str, tasks: list, launcher: str, address: str | None, workers: int,

@@ -15,11 +15,15 @@ from divrepro.dqn import DQNConfig, DQNTrainer
 from divrepro.envs.gridworld import VecGridworld, default_max_steps
 from divrepro.errors import UserError
 from divrepro.presets import gridworld_config
-from divrepro.resumable import finish_runs, run_seeds, train_resumable
+from divrepro.resumable import (
+    DEFAULT_CHECKPOINT_EVERY,
+    finish_runs,
+    run_seeds,
+    train_resumable,
+)
 from divrepro.runs import SeedOutcome
 
 SECTION = "gridworld"
-DEFAULT_CHECKPOINT_EVERY = 10_000
 
 
 def cell_name(reward: str, size: int) -> str:

@@ -13,7 +13,13 @@ import divrepro.envs  # noqa: F401  (registers the sparse tasks)
 from divrepro import runs
 from divrepro.ddpg import DDPGConfig, DDPGTrainer
 from divrepro.errors import UserError
-from divrepro.resumable import finish_runs, run_seeds, train_resumable
+from divrepro.presets import learning_starts_for
+from divrepro.resumable import (
+    DEFAULT_CHECKPOINT_EVERY,
+    finish_runs,
+    run_seeds,
+    train_resumable,
+)
 from divrepro.runs import SeedOutcome
 
 SECTION = "mujoco"
@@ -39,8 +45,7 @@ def mujoco_steps(budget: str, task: str) -> int:
 
 def mujoco_config(method: str, budget: str, task: str, steps: int | None) -> DDPGConfig:
     total = steps if steps is not None else mujoco_steps(budget, task)
-    return DDPGConfig(method=method, total_steps=total,
-                      learning_starts=1_000 if total >= 10_000 else max(1, total // 4))
+    return DDPGConfig(method=method, total_steps=total, learning_starts=learning_starts_for(total))
 
 
 def run_spec(task: str, method: str, seed: int, budget: str, cfg: DDPGConfig) -> dict[str, Any]:
@@ -51,7 +56,7 @@ def run_spec(task: str, method: str, seed: int, budget: str, cfg: DDPGConfig) ->
 def run_cell(
     runs_dir: Path, task: str, method: str, seeds: list[int], budget: str,
     steps: int | None = None, on_steps: Callable[[int], None] | None = None,
-    checkpoint_every: int = 10_000, wait_for_lock: bool = True,
+    checkpoint_every: int = DEFAULT_CHECKPOINT_EVERY, wait_for_lock: bool = True,
     log: Callable[[str], None] = lambda msg: None,
 ) -> list[SeedOutcome]:
     """Train the unfinished seeds of one cell together, resumably (as gridworld.run_cell)."""

@@ -23,5 +23,9 @@ def gridworld_steps(budget: str, size: int) -> int:
 def gridworld_config(method: str, budget: str, size: int, steps: int | None = None) -> DQNConfig:
     """The DQN configuration of one gridworld cell."""
     total = steps if steps is not None else gridworld_steps(budget, size)
-    learning_starts = 1_000 if total >= 10_000 else max(1, total // 4)
-    return DQNConfig(method=method, total_steps=total, learning_starts=learning_starts)
+    return DQNConfig(method=method, total_steps=total, learning_starts=learning_starts_for(total))
+
+
+def learning_starts_for(total_steps: int) -> int:
+    """Updates start after 1,000 steps (Baselines), or a quarter of a budget under 10,000."""
+    return 1_000 if total_steps >= 10_000 else max(1, total_steps // 4)

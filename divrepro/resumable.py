@@ -15,6 +15,9 @@ from typing import Any, Protocol
 
 from divrepro import checkpoint, locks, runs
 
+# Env steps between checkpoints: about 1% overhead for a 5-seed gridworld cell.
+DEFAULT_CHECKPOINT_EVERY = 10_000
+
 
 class Trainer(Protocol):
     step: int
