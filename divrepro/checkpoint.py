@@ -91,7 +91,7 @@ def decode(data: bytes) -> dict[str, Any]:
     digest, payload = data[head : head + 32], data[head + 32 :]
     if hashlib.sha256(payload).digest() != digest:
         raise ValueError("checksum mismatch (truncated or corrupt)")
-    return torch.load(io.BytesIO(payload), weights_only=False)
+    return torch.load(io.BytesIO(payload), weights_only=False, map_location="cpu")
 
 
 def save(run_dir: Path, state: dict[str, Any]) -> None:

@@ -22,6 +22,7 @@ from rich.table import Table
 from rich.text import Text
 
 from divrepro import __version__
+from divrepro.device import resolve_device
 from divrepro.errors import Interrupted, UserError
 
 app = typer.Typer(
@@ -207,8 +208,8 @@ def gridworld(
 @app.command()
 def mujoco(
     task: Annotated[list[str] | None, typer.Option(
-        help="HalfCheetah, Humanoid, Pusher, SparseReacher or SparseHalfCheetah; repeatable. "
-             "[default: SparseHalfCheetah, SparseReacher]")] = None,
+        help="HalfCheetah, Humanoid, Pusher, Thrower, Striker, SparseReacher or "
+             "SparseHalfCheetah; repeatable. [default: SparseHalfCheetah, SparseReacher]")] = None,
     method: Annotated[list[str] | None, typer.Option(
         help="ddpg-ou, ddpg-param, ddpg-div-linear or ddpg-div-dis; repeatable. "
              "[default: all four]")] = None,
@@ -219,6 +220,8 @@ def mujoco(
     runs_dir: Annotated[Path, typer.Option(help="Where run directories go.")] = Path("runs"),
     checkpoint_every: Annotated[int, typer.Option(
         help="Checkpoint every N env steps; a rerun resumes from the last one.")] = 10_000,
+    device: Annotated[str, typer.Option(
+        help="Where the networks run: auto (CUDA if torch sees a GPU), cpu or cuda.")] = "auto",
 ) -> None:
     """Fig. 5: DDPG with OU noise, parameter noise and Div-DDPG on MuJoCo tasks (Sec. 4.4)."""
     from divrepro import mujoco as mj
@@ -228,8 +231,7 @@ def mujoco(
     tasks = task or ["SparseHalfCheetah", "SparseReacher"]
     for t in tasks:
         if t not in mj.TASKS:
-            raise UserError(f"unknown --task {t!r}; choose from {', '.join(mj.TASKS)} "
-                            "(Thrower and Striker are not built yet)")
+            raise UserError(f"unknown --task {t!r}; choose from {', '.join(mj.TASKS)}")
     methods = method or list(METHODS)
     for m in methods:
         if m not in METHODS:
@@ -239,6 +241,7 @@ def mujoco(
     if steps is not None and steps < 1:
         raise UserError(f"--steps must be at least 1, got {steps}")
     seed_list = resolve_seeds(seeds, seed, 3)
+    resolve_device(device)
     check_writable(runs_dir)
     table = Table(title="Average return over the last ten episodes")
     for col in ("task", "method", "seeds", "mean last-10 return"):
@@ -252,7 +255,7 @@ def mujoco(
                     out = mj.run_cell(
                         runs_dir, t, m, seed_list, budget, steps,
                         on_steps=lambda k, bar=bar: progress.advance(bar, k),
-                        checkpoint_every=checkpoint_every,
+                        checkpoint_every=checkpoint_every, device=device,
                         log=lambda msg: progress.console.print(f"divrepro: {msg}"))
                 except KeyboardInterrupt as err:
                     raise Interrupted(f"{t} {m}: {err or 'stopped'}; "
@@ -404,6 +407,8 @@ def sweep_mujoco(
     gpus_per_task: Annotated[float, typer.Option(help="Ray GPUs per cell.")] = 0.0,
     checkpoint_every: Annotated[int, typer.Option(
         help="Checkpoint every N env steps.")] = 10_000,
+    device: Annotated[str, typer.Option(
+        help="Networks on: cpu, cuda or auto (CUDA if torch sees a GPU).")] = "cpu",
 ) -> None:
     """Every (task, method) cell of Fig. 5 that exists: skipped, resumed or trained."""
     from divrepro import mujoco as mj
@@ -425,9 +430,10 @@ def sweep_mujoco(
     if steps is not None and steps < 1:
         raise UserError(f"--steps must be at least 1, got {steps}")
     seed_list = resolve_seeds(seeds, seed, 3)
+    resolve_device(device)
     check_writable(runs_dir)
     run_sweep("mujoco", mujoco_tasks(tasks, methods, seed_list, budget, steps,
-                                     runs_dir.resolve(), checkpoint_every),
+                                     runs_dir.resolve(), checkpoint_every, device),
               launcher, address, workers, cpus_per_task, gpus_per_task)
 
 

@@ -104,8 +104,9 @@ class DDPGLearner:
     """Actor, critic, their targets, optimisers, and per-seed alpha / parameter-noise sigma."""
 
     def __init__(self, cfg: DDPGConfig, seeds: list[int], obs_dim: int, act_dim: int,
-                 act_scale: float) -> None:
+                 act_scale: float, device: torch.device | str = "cpu") -> None:
         self.cfg, self.n, self.act_scale = cfg, len(seeds), act_scale
+        self.device = torch.device(device)
         ln = cfg.method == "ddpg-param"
         a_sizes, c_sizes = [obs_dim, *cfg.hidden, act_dim], [obs_dim + act_dim, *cfg.hidden, 1]
         ga, gc = seed_generators(seeds, rng.INIT), seed_generators(seeds, rng.INIT + 100)
@@ -118,6 +119,9 @@ class DDPGLearner:
                          (self.perturbed, self.actor)):
             net.load_state_dict(src.state_dict())
             net.requires_grad_(False)
+        for net in (self.actor, self.actor_target, self.perturbed, self.critic,
+                    self.critic_target):
+            net.to(self.device)  # initialised on the CPU, so every device gets the same weights
         self.actor_opt = LeanAdam(list(self.actor.parameters()), lr=cfg.actor_lr)
         self.critic_opt = LeanAdam(list(self.critic.parameters()), lr=cfg.critic_lr)
         self.alpha = np.full(self.n, cfg.alpha_init if cfg.diversity else 0.0)
@@ -132,8 +136,8 @@ class DDPGLearner:
 
     @torch.no_grad()
     def act(self, obs: np.ndarray, perturbed: bool) -> np.ndarray:
-        x = torch.from_numpy(obs).unsqueeze(1)
-        return self.pi(self.perturbed if perturbed else self.actor, x).squeeze(1).numpy()
+        x = torch.from_numpy(obs).unsqueeze(1).to(self.device)
+        return self.pi(self.perturbed if perturbed else self.actor, x).squeeze(1).cpu().numpy()
 
     @torch.no_grad()
     def perturb(self, members: np.ndarray, normals: list[np.ndarray]) -> None:
@@ -142,7 +146,7 @@ class DDPGLearner:
             start = 0
             for p_src, p_dst in zip(self.actor.parameters(), self.perturbed.parameters()):
                 size = p_src[k].numel()
-                noise = torch.from_numpy(z[start : start + size]).view_as(p_src[k])
+                noise = torch.from_numpy(z[start : start + size]).to(self.device).view_as(p_src[k])
                 p_dst[k] = p_src[k] + float(self.param_sigma[k]) * noise
                 start += size
 
@@ -165,9 +169,9 @@ class DDPGLearner:
         loss_a = actor_loss(self.q(self.critic, batch["obs"], pi))
         if cfg.diversity is not None:
             distance = action_mse(pi, batch["actions"])  # prior actions a' from the replay
-            alpha = torch.from_numpy(self.alpha.astype(np.float32))
+            alpha = torch.from_numpy(self.alpha.astype(np.float32)).to(self.device)
             loss_a = diversity_loss(loss_a, clip_distance(distance, cfg.clip_c), alpha)
-            mean_distance = distance.detach().mean(dim=-1).numpy().astype(np.float64)
+            mean_distance = distance.detach().mean(dim=-1).cpu().numpy().astype(np.float64)
             self.last_distance = mean_distance
             self.alpha = scheduled_alpha(
                 cfg.diversity, self.alpha, mean_distance, step, delta=cfg.delta,
@@ -181,7 +185,7 @@ class DDPGLearner:
     @torch.no_grad()
     def adapt_param_noise(self, obs: torch.Tensor) -> None:
         d = action_rms_distance(self.pi(self.perturbed, obs), self.pi(self.actor, obs))
-        self.last_distance = d.numpy().astype(np.float64)
+        self.last_distance = d.cpu().numpy().astype(np.float64)
         self.param_sigma = adapt_param_sigma(self.param_sigma, self.last_distance,
                                              self.cfg.param_delta)
 
@@ -211,6 +215,8 @@ def env_state(env: gym.Env) -> dict[str, Any]:
         phys = np.empty(mujoco.mj_stateSize(u.model, spec))
         mujoco.mj_getState(u.model, u.data, phys, spec)
         out["physics"] = phys
+        if hasattr(u, "task_state"):
+            out["task"] = u.task_state()
     elif hasattr(u, "state"):
         out["state"] = np.array(u.state, copy=True)
         out["last_u"] = getattr(u, "last_u", None)
@@ -228,6 +234,9 @@ def load_env_state(env: gym.Env, st: dict[str, Any]) -> None:
         import mujoco
 
         mujoco.mj_setState(u.model, u.data, st["physics"], mujoco.mjtState.mjSTATE_INTEGRATION)
+        mujoco.mj_forward(u.model, u.data)
+        if "task" in st:
+            u.load_task_state(st["task"])
     else:
         u.state = np.array(st["state"], copy=True)
         u.last_u = st["last_u"]
@@ -236,13 +245,15 @@ def load_env_state(env: gym.Env, st: dict[str, Any]) -> None:
 class DDPGTrainer:
     """The DDPG training loop for E = len(seeds) copies of ``make_env()``, resumable."""
 
-    def __init__(self, cfg: DDPGConfig, make_env: Callable[[], gym.Env], seeds: list[int]) -> None:
+    def __init__(self, cfg: DDPGConfig, make_env: Callable[[], gym.Env], seeds: list[int],
+                 device: torch.device | str = "cpu") -> None:
         self.cfg, self.seeds = cfg, seeds
         self.envs = [make_env() for _ in seeds]
         self.space = space = self.envs[0].action_space
         obs_dim, act_dim = self.envs[0].observation_space.shape[0], space.shape[0]
         n = len(seeds)
-        self.learner = DDPGLearner(cfg, seeds, obs_dim, act_dim, float(np.max(space.high)))
+        self.learner = DDPGLearner(cfg, seeds, obs_dim, act_dim, float(np.max(space.high)),
+                                   device)
         self.replay = EnsembleReplay(n, min(cfg.buffer_size, cfg.total_steps), obs_dim,
                                      action_dim=act_dim)
         self.streams = {"replay": rng.SeedStreams(seeds, rng.REPLAY, (cfg.batch_size,)),
@@ -296,6 +307,8 @@ class DDPGTrainer:
                 self._end_episodes(step, done, time.perf_counter() - started)
             if step >= cfg.learning_starts:
                 batch = replay.sample(self.streams["replay"].next())
+                if learner.device.type != "cpu":
+                    batch = {k: v.to(learner.device, non_blocking=True) for k, v in batch.items()}
                 learner.update(batch, step)
                 if self.param and step % cfg.param_adapt_every == 0:
                     learner.adapt_param_noise(batch["obs"])

@@ -12,14 +12,14 @@ from torch.optim.adam import adam as _functional_adam
 
 
 class LeanAdam:
-    """Adam (Kingma & Ba 2015) with torch's fused CPU kernel; betas (0.9, 0.999), eps 1e-8."""
+    """Adam (Kingma & Ba 2015) (torch's fused kernel, CPU or CUDA); betas (0.9, 0.999), eps 1e-8."""
 
     def __init__(self, params: list[torch.nn.Parameter], lr: float) -> None:
         self.params = list(params)
         self.lr = lr
         self.exp_avgs = [torch.zeros_like(p) for p in self.params]
         self.exp_avg_sqs = [torch.zeros_like(p) for p in self.params]
-        self.steps = [torch.tensor(0.0) for _ in self.params]
+        self.steps = [torch.zeros((), device=p.device) for p in self.params]
 
     def zero_grad(self) -> None:
         for p in self.params:

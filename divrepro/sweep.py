@@ -32,6 +32,7 @@ class Task:
     steps: int | None
     runs_dir: str
     checkpoint_every: int
+    device: str = "cpu"
 
     @property
     def name(self) -> str:
@@ -61,10 +62,10 @@ def gridworld_tasks(
 
 def mujoco_tasks(
     tasks: list[str], methods: list[str], seeds: list[int], budget: str, steps: int | None,
-    runs_dir: Path, checkpoint_every: int,
+    runs_dir: Path, checkpoint_every: int, device: str = "cpu",
 ) -> list[Task]:
-    return [Task("mujoco", t, m, tuple(seeds), budget, steps, str(runs_dir), checkpoint_every)
-            for t in tasks for m in methods]
+    return [Task("mujoco", t, m, tuple(seeds), budget, steps, str(runs_dir), checkpoint_every,
+                 device) for t in tasks for m in methods]
 
 
 def run_task(task: Task, wait_for_lock: bool, progress: Any = None) -> dict[str, Any]:
@@ -86,7 +87,8 @@ def run_task(task: Task, wait_for_lock: bool, progress: Any = None) -> dict[str,
         from divrepro import mujoco
 
         outcomes = mujoco.run_cell(Path(task.runs_dir), task.cell, task.method,
-                                   list(task.seeds), task.budget, task.steps, **common)
+                                   list(task.seeds), task.budget, task.steps, **common,
+                                   device=task.device)
     return {"task": asdict(task),
             "outcomes": [(o.seed, o.status, o.last10) for o in outcomes]}
 

@@ -86,8 +86,10 @@ def test_mujoco_cli_smoke_and_report(tmp_path):
     assert r.returncode == 0, r.stderr
     d = runs / "mujoco" / "SparseReacher" / "ddpg-div-dis" / "seed-0"
     assert {"config.json", "progress.csv", "result.json"} <= {p.name for p in d.iterdir()}
-    r = subprocess.run(cmd[:4] + ["--task", "Thrower"], capture_output=True, text=True)
-    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "not built yet" in r.stderr
+    r = subprocess.run(cmd[:4] + ["--task", "Walker"], capture_output=True, text=True)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "unknown --task" in r.stderr
+    r = subprocess.run(cmd + ["--device", "tpu"], capture_output=True, text=True)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--device" in r.stderr
     r = subprocess.run([sys.executable, "-m", "divrepro.cli", "report", "--runs-dir", str(runs),
                         "--out", str(tmp_path / "rep")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr

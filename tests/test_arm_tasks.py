@@ -1,0 +1,101 @@
+"""Thrower and Striker: our MJCF models behave as documented, and every method runs every task."""
+
+import gymnasium as gym
+import numpy as np
+import pandas as pd
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import divrepro.envs  # noqa: F401
+from divrepro import mujoco as mj
+from divrepro.ddpg import METHODS, DDPGConfig, DDPGTrainer, env_state, load_env_state
+from divrepro.envs.arm_tasks import BALL_RADIUS, FLOOR_Z
+
+ARM_TASKS = ["divrepro/Thrower-v0", "divrepro/Striker-v0"]
+
+
+@pytest.mark.parametrize("env_id", ARM_TASKS)
+def test_arm_tasks_pass_check_env_and_render(env_id):
+    env = gym.make(env_id)
+    check_env(env.unwrapped, skip_render_check=True)  # "human" needs a display
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (23,) and env.action_space.shape == (7,)
+    steps = 0
+    truncated = False
+    while not truncated:
+        obs, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        assert not terminated
+        steps += 1
+    assert steps == 100
+    img = gym.make(env_id, render_mode="rgb_array")
+    img.reset(seed=0)
+    frame = img.render()
+    assert frame.shape == (480, 480, 3) and frame.std() > 10  # a scene, not a blank image
+
+
+def test_thrower_holds_the_ball_at_rest_and_scores_the_landing_point():
+    env = gym.make("divrepro/Thrower-v0")
+    obs, _ = env.reset(seed=3)
+    tip, ball, goal = obs[14:17], obs[17:20], obs[20:23]
+    assert np.linalg.norm(ball - tip) < 2 * BALL_RADIUS  # starts in the cup
+    assert 1.2 <= goal[0] <= 1.7
+    for _ in range(100):
+        obs, r, *_, info = env.step(np.zeros(7))
+    assert not info["landed"] and obs[19] > FLOOR_Z + 0.1  # still held after 5 s
+    assert r == pytest.approx(-np.linalg.norm(obs[17:19] - obs[20:22]))
+    # swing the shoulder hard: the ball flies out and lands; the reward then stays fixed
+    env.reset(seed=3)
+    act = np.zeros(7)
+    act[0] = 2.0
+    rewards, landed = [], []
+    for _ in range(100):
+        _, r, *_, info = env.step(act)
+        rewards.append(r)
+        landed.append(info["landed"])
+    first = landed.index(True)
+    after = np.array(rewards[first:]) + 0.002 * 4.0  # minus the control cost of [2, 0, ...]
+    assert np.allclose(after, after[0])
+
+
+def test_striker_reward_by_hand():
+    env = gym.make("divrepro/Striker-v0")
+    obs, _ = env.reset(seed=1)
+    obs, r, *_, info = env.step(np.zeros(7))
+    tip, ball, goal = obs[14:17], obs[17:20], obs[20:23]
+    near, dist = np.linalg.norm(ball - tip), np.linalg.norm(ball[:2] - goal[:2])
+    assert not info["struck"]
+    assert r == pytest.approx(-3.0 * dist - 0.5 * near)
+
+
+@pytest.mark.parametrize("env_id", ARM_TASKS)
+def test_arm_task_state_round_trips(env_id):
+    a, b = gym.make(env_id), gym.make(env_id)
+    a.reset(seed=0)
+    b.reset(seed=5)
+    acts = np.random.default_rng(0).uniform(-2, 2, size=(60, 7))
+    for act in acts[:30]:
+        a.step(act)
+    load_env_state(b, env_state(a))
+    for act in acts[30:]:
+        ra, rb = a.step(act), b.step(act)
+        assert np.array_equal(ra[0], rb[0]) and ra[1] == rb[1] and ra[4] == rb[4]
+
+
+@pytest.mark.parametrize("task", list(mj.TASKS))
+def test_every_method_runs_every_task_at_the_smoke_budget(task, tmp_path):
+    for method in METHODS:
+        out = mj.run_cell(tmp_path, task, method, [0], "smoke")
+        assert out[0].status == "trained"
+        rows = pd.read_csv(out[0].path / "progress.csv")
+        assert rows["step"].max() <= mj.mujoco_steps("smoke", task) and len(rows) >= 1
+
+
+def test_cpu_device_matches_the_default_path():
+    cfg = DDPGConfig(method="ddpg-div-dis", total_steps=300, learning_starts=100)
+    runs = []
+    for device in (None, "cpu"):
+        kwargs = {} if device is None else {"device": device}
+        t = DDPGTrainer(cfg, lambda: gym.make("divrepro/SparseReacher-v0"), [0], **kwargs)
+        t.run()
+        runs.append(pd.DataFrame(t.rows[0]).drop(columns="wall_time"))
+    pd.testing.assert_frame_equal(*runs)
