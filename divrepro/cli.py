@@ -332,10 +332,16 @@ def bench_gridworld(
     with console.status("timing (this trains for real)..."):
         rows, machine = run_gridworld_bench(methods, counts, size, steps, warmup, sb3,
                                             threads or [1])
+    print_bench("Gridworld training throughput", rows, machine)
+    if sb3 and not any(r.name.startswith("stable") for r in rows):
+        console.print("stable-baselines3 is not installed: pip install -e '.[bench]'")
+
+
+def print_bench(title: str, rows: list, machine: dict[str, str]) -> None:
+    """One table: each row's steps/s, and its ratio to its own 1-seed and to SB3's rate."""
     single = {(r.name, r.threads): r.total_steps_per_s for r in rows if r.seeds == 1}
     sb3_rate = {r.threads: r.total_steps_per_s for r in rows if r.name.startswith("stable")}
-    table = Table(title="Gridworld training throughput ("
-                  + ", ".join(f"{k} {v}" for k, v in machine.items()) + ")")
+    table = Table(title=f"{title} (" + ", ".join(f"{k} {v}" for k, v in machine.items()) + ")")
     for col in ("implementation", "threads", "seeds", "steps/s of each seed",
                 "steps/s summed over seeds", "x own 1-seed", "x SB3"):
         table.add_column(col, justify="right")
@@ -346,6 +352,34 @@ def bench_gridworld(
                       f"{r.total_steps_per_s / base:.1f}" if base else "-",
                       f"{r.total_steps_per_s / ref:.1f}" if ref else "-")
     Console().print(table)
+
+
+@bench_app.command("mujoco")
+def bench_mujoco(
+    method: Annotated[list[str] | None, typer.Option(
+        help="DDPG methods to time; repeatable. [default: all four]")] = None,
+    seeds: Annotated[list[int] | None, typer.Option(
+        help="Seed counts to batch; repeatable. [default: 1, 3]")] = None,
+    steps: Annotated[int, typer.Option(help="Timed env steps per measurement.")] = 3000,
+    warmup: Annotated[int, typer.Option(help="Untimed steps before learning starts.")] = 1000,
+    sb3: Annotated[bool, typer.Option(
+        help="Also time Stable-Baselines3's DDPG (needs the 'bench' extra).")] = True,
+    threads: Annotated[int, typer.Option(help="torch intra-op threads.")] = 1,
+) -> None:
+    """DDPG env steps/s on HalfCheetah-v5 for each method, beside SB3's DDPG (same nets, batch)."""
+    from divrepro.bench_mujoco import run_mujoco_bench
+    from divrepro.ddpg import METHODS
+
+    methods = method or list(METHODS)
+    for m in methods:
+        if m not in METHODS:
+            raise UserError(f"unknown --method {m!r}; choose from {', '.join(METHODS)}")
+    counts = seeds or [1, 3]
+    if min(counts) < 1 or steps < 1 or warmup < 64 or threads < 1:
+        raise UserError("--seeds, --steps and --threads must be positive, --warmup >= 64")
+    with console.status("timing (this trains for real)..."):
+        rows, machine = run_mujoco_bench(methods, counts, steps, warmup, sb3, threads)
+    print_bench("MuJoCo DDPG training throughput", rows, machine)
     if sb3 and not any(r.name.startswith("stable") for r in rows):
         console.print("stable-baselines3 is not installed: pip install -e '.[bench]'")
 

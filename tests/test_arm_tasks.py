@@ -99,3 +99,15 @@ def test_cpu_device_matches_the_default_path():
         t.run()
         runs.append(pd.DataFrame(t.rows[0]).drop(columns="wall_time"))
     pd.testing.assert_frame_equal(*runs)
+
+
+def test_bench_mujoco_runs_and_prints_a_table():
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-m", "divrepro.cli", "bench", "mujoco", "--steps", "50",
+                        "--warmup", "64", "--seeds", "1", "--method", "ddpg-ou", "--no-sb3"],
+                       capture_output=True, text=True, timeout=300, env={
+                           **__import__("os").environ, "COLUMNS": "200"})
+    assert r.returncode == 0, r.stderr
+    assert "divrepro ddpg-ou" in r.stdout and "steps/s" in r.stdout

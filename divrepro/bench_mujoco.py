@@ -1,0 +1,84 @@
+"""``divrepro bench mujoco``: DDPG env steps/s on HalfCheetah-v5, beside Stable-Baselines3's DDPG.
+
+Both sides train for real with the same networks (64-64 actor and critic), batch 64, one
+gradient step per env step and OU action noise for SB3; only steps after learning starts are
+timed.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import gymnasium as gym
+import torch
+
+from divrepro.bench import BenchRow
+from divrepro.ddpg import DDPGConfig, DDPGTrainer
+
+ENV_ID = "HalfCheetah-v5"
+
+
+def time_divrepro_ddpg(method: str, n_seeds: int, steps: int, warmup: int,
+                       threads: int = 1) -> BenchRow:
+    torch.set_num_threads(threads)
+    cfg = DDPGConfig(method=method, total_steps=warmup + steps, learning_starts=warmup)
+    trainer = DDPGTrainer(cfg, lambda: gym.make(ENV_ID), list(range(n_seeds)))
+    trainer.run(until=warmup)
+    start = time.perf_counter()
+    trainer.run()
+    elapsed = time.perf_counter() - start
+    trainer.close()
+    return BenchRow(f"divrepro {method}", n_seeds, steps / elapsed, threads)
+
+
+def time_sb3_ddpg(steps: int, warmup: int, threads: int = 1) -> BenchRow | None:
+    """SB3's DDPG with our sizes (if the ``bench`` extra is installed)."""
+    try:
+        import numpy as np
+        from stable_baselines3 import DDPG
+        from stable_baselines3.common.callbacks import BaseCallback
+        from stable_baselines3.common.noise import OrnsteinUhlenbeckActionNoise
+    except ImportError:
+        return None
+
+    class Clock(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.start: float | None = None
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps == warmup:
+                self.start = time.perf_counter()
+            return True
+
+    torch.set_num_threads(threads)
+    env = gym.make(ENV_ID)
+    act_dim = env.action_space.shape[0]
+    cfg = DDPGConfig()
+    model = DDPG("MlpPolicy", env, learning_rate=cfg.actor_lr, buffer_size=warmup + steps,
+                 learning_starts=warmup, batch_size=cfg.batch_size, tau=cfg.tau, gamma=cfg.gamma,
+                 train_freq=1, gradient_steps=1,
+                 action_noise=OrnsteinUhlenbeckActionNoise(np.zeros(act_dim),
+                                                           cfg.ou_sigma * np.ones(act_dim)),
+                 policy_kwargs={"net_arch": list(cfg.hidden)}, device="cpu", seed=0, verbose=0)
+    clock = Clock()
+    model.learn(warmup + steps, callback=clock)
+    assert clock.start is not None
+    return BenchRow("stable-baselines3 DDPG", 1, steps / (time.perf_counter() - clock.start),
+                    threads)
+
+
+def run_mujoco_bench(methods: list[str], seed_counts: list[int], steps: int, warmup: int,
+                     with_sb3: bool, threads: int = 1) -> tuple[list[BenchRow], dict[str, str]]:
+    rows = []
+    if with_sb3:
+        sb3 = time_sb3_ddpg(steps, warmup, threads)
+        if sb3 is not None:
+            rows.append(sb3)
+    for method in methods:
+        for n in seed_counts:
+            rows.append(time_divrepro_ddpg(method, n, steps, warmup, threads))
+    machine = {"cpus": str(os.cpu_count()), "torch": torch.__version__, "env": ENV_ID,
+               "timed_steps": str(steps), "warmup_steps": str(warmup)}
+    return rows, machine
