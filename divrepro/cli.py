@@ -298,6 +298,82 @@ def export(
     console.print(f"exported {n} runs to {out}/")
 
 
+@app.command()
+def atari(
+    game: Annotated[list[str] | None, typer.Option(
+        help="Freeway, Venture, MontezumaRevenge, Alien, Qbert, Frostbite, Enduro or BankHeist; "
+             "repeatable. [default: Freeway]")] = None,
+    method: Annotated[list[str] | None, typer.Option(
+        help="dqn, noisy-dqn, curiosity-dqn, div-dqn-linear, div-dqn-dis, a2c, noisy-a2c, "
+             "curiosity-a2c, div-a2c-pro or div-a2c-rea; repeatable. [default: div-dqn-dis]")
+    ] = None,
+    seeds: Annotated[int | None, typer.Option(help="Run seeds 0..N-1. [default: 3]")] = None,
+    seed: Annotated[list[int] | None, typer.Option(help="Explicit seed; repeatable.")] = None,
+    budget: Annotated[str, typer.Option(
+        help="Named budget: smoke (500 agent steps) or paper (10M agent steps = 40M frames)."
+    )] = "paper",
+    steps: Annotated[int | None, typer.Option(help="Agent steps per seed (overrides).")] = None,
+    device: Annotated[str, typer.Option(
+        help="Where the networks run: auto (CUDA if torch sees a GPU), cpu or cuda.")] = "auto",
+    replay_size: Annotated[int | None, typer.Option(
+        help="DQN replay capacity in transitions (1M = about 7.1 GB). [default: 1,000,000]")
+    ] = None,
+    runs_dir: Annotated[Path, typer.Option(help="Where run directories go.")] = Path("runs"),
+    checkpoint_every: Annotated[int, typer.Option(
+        help="Checkpoint every N agent steps; a rerun resumes from the last one.")] = 250_000,
+) -> None:
+    """Figs. 3 and 4: the DQN and A2C families on the Atari games (Sec. 4.3)."""
+    from divrepro.atari import run as ar
+    from divrepro.atari.envs import GAMES
+    from divrepro.runs import check_writable
+
+    games = game or ["Freeway"]
+    for g in games:
+        if g not in GAMES:
+            raise UserError(f"unknown --game {g!r}; choose from {', '.join(GAMES)}")
+    methods = method or ["div-dqn-dis"]
+    for m in methods:
+        if m not in ar.METHODS:
+            raise UserError(f"unknown --method {m!r}; choose from {', '.join(ar.METHODS)}")
+    if budget not in ("smoke", "paper"):
+        raise UserError(f"unknown --budget {budget!r}; choose smoke or paper")
+    if steps is not None and steps < 1:
+        raise UserError(f"--steps must be at least 1, got {steps}")
+    if replay_size is not None and replay_size < 1_000:
+        raise UserError(f"--replay-size must be at least 1000, got {replay_size}")
+    if checkpoint_every < 1:
+        raise UserError(f"--checkpoint-every must be at least 1, got {checkpoint_every}")
+    seed_list = resolve_seeds(seeds, seed, 3)
+    resolve_device(device)
+    check_writable(runs_dir)
+    table = Table(title="Average (unclipped) return over the last ten training episodes")
+    for col in ("game", "method", "seeds", "mean last-10 return"):
+        table.add_column(col)
+    with make_progress() as progress:
+        for g in games:
+            for m in methods:
+                per_seed = steps if steps is not None else ar.atari_steps(budget)
+                bar = progress.add_task(f"{g} {m}", total=per_seed * len(seed_list))
+                try:
+                    out = ar.run_cell(
+                        runs_dir, g, m, seed_list, budget, steps,
+                        on_steps=lambda k, bar=bar: progress.advance(bar, k),
+                        checkpoint_every=checkpoint_every, device=device,
+                        replay_size=replay_size,
+                        log=lambda msg: progress.console.print(f"divrepro: {msg}"))
+                except KeyboardInterrupt as err:
+                    raise Interrupted(f"{g} {m}: {err or 'stopped'}; "
+                                      "run the same command again to resume") from None
+                progress.update(bar, completed=per_seed * len(seed_list))
+                vals = [o.last10 for o in out if o.last10 is not None]
+                skipped = [o.seed for o in out if o.status == "skipped"]
+                if skipped:
+                    progress.console.print(f"{g} {m}: seeds {skipped} already finished, skipped")
+                mean = f"{sum(vals) / len(vals):.1f}" if vals else "- (no episode ended)"
+                table.add_row(g, m, str(len(out)), mean)
+    Console().print(table)
+
+
 bench_app = typer.Typer(help="Throughput benchmarks (env steps per second).",
                         no_args_is_help=True)
 app.add_typer(bench_app, name="bench")

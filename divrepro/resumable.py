@@ -108,7 +108,8 @@ def finish_runs(
 ) -> None:
     """Write progress.csv, section extras and result.json (last), then drop the checkpoints."""
     for k, path in enumerate(paths):
-        runs.write_progress(path, trainer.rows[k])
+        runs.write_progress(path, trainer.rows[k],
+                            getattr(trainer, "columns", runs.PROGRESS_COLUMNS))
         if extra is not None:
             extra(k, path)
         runs.write_result(path, trainer.rows[k], {

@@ -154,17 +154,19 @@ def write_config(path: Path, run: dict[str, Any]) -> None:
     atomic_write_json(path / "config.json", {"run": run, "meta": meta()})
 
 
-def progress_csv(rows: list[dict[str, Any]]) -> str:
+def progress_csv(rows: list[dict[str, Any]],
+                 columns: tuple[str, ...] = PROGRESS_COLUMNS) -> str:
     buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=PROGRESS_COLUMNS, lineterminator="\n")
+    writer = csv.DictWriter(buf, fieldnames=columns, lineterminator="\n")
     writer.writeheader()
     for row in rows:
-        writer.writerow({k: ("" if row.get(k) is None else row[k]) for k in PROGRESS_COLUMNS})
+        writer.writerow({k: ("" if row.get(k) is None else row[k]) for k in columns})
     return buf.getvalue()
 
 
-def write_progress(path: Path, rows: list[dict[str, Any]]) -> None:
-    atomic_write_text(path / "progress.csv", progress_csv(rows))
+def write_progress(path: Path, rows: list[dict[str, Any]],
+                   columns: tuple[str, ...] = PROGRESS_COLUMNS) -> None:
+    atomic_write_text(path / "progress.csv", progress_csv(rows, columns))
 
 
 def last_ten_average(rows: list[dict[str, Any]]) -> float | None:
@@ -178,7 +180,8 @@ def write_result(path: Path, rows: list[dict[str, Any]], extra: dict[str, Any]) 
     result = {
         "episodes": len(rows),
         "last10_return": last_ten_average(rows),
-        "last10_success": float(np.mean([r["success"] for r in rows[-10:]])) if rows else None,
+        "last10_success": (float(np.mean([r["success"] for r in rows[-10:]]))
+                           if rows and rows[-1].get("success") is not None else None),
         **extra,
     }
     atomic_write_json(path / "result.json", result)

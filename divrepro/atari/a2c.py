@@ -1,0 +1,280 @@
+"""The Atari A2C family (Fig. 4): one synchronous learner over vectorised envs, five plugs.
+
+- ``a2c``: Eq. (3), n-step returns, entropy bonus (Mnih et al. 2016; Baselines' defaults).
+- ``noisy-a2c``: independent-Gaussian NoisyLinear policy and value heads, noise drawn anew for
+  every rollout (Fortunato et al.'s A3C variant).
+- ``curiosity-a2c``: rewards r + r^i with r^i from the ICM (icm.py) on the rollout.
+- ``div-a2c-pro`` / ``div-a2c-rea``: Eq. (7), L_D = L - E_s[mean_pi' alpha alpha_pi'
+  clip(D_KL(pi(s) || pi'(s)))] over the n = 5 most recent prior policies (frozen copies); each
+  alpha_pi' by Eq. (9) (proactive or reactive) from P(pi'), the mean return of the last five
+  episodes finished when pi' was frozen; the common alpha by Eq. (8) (the paper applies both).
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+from torch.nn import functional as F
+
+from divrepro.atari.envs import FRAME_SKIP, EpisodeTracker, as_batch, obs_shape
+from divrepro.atari.icm import ICM
+from divrepro.atari.nets import ActorCritic, reset_noise
+from divrepro.diversity import (
+    categorical_kl,
+    clip_distance,
+    distance_based_alpha,
+    performance_based_alpha,
+)
+
+METHODS = ("a2c", "noisy-a2c", "curiosity-a2c", "div-a2c-pro", "div-a2c-rea")
+
+
+@dataclass(frozen=True)
+class A2CConfig:
+    """Baselines' A2C defaults (FACTS.md) unless REPRODUCE.md says otherwise."""
+
+    method: str = "a2c"
+    total_steps: int = 10_000_000  # agent steps summed over the envs (x4 frames)
+    num_envs: int = 16
+    n_steps: int = 5
+    lr: float = 7e-4
+    rms_alpha: float = 0.99
+    rms_eps: float = 1e-5
+    gamma: float = 0.99
+    ent_coef: float = 0.01
+    vf_coef: float = 0.5
+    max_grad_norm: float = 0.5
+    n_priors: int = 5
+    prior_every: int = 100  # updates between two frozen prior policies
+    performance_episodes: int = 5
+    alpha_init: float = 1.0
+    alpha_min: float = 1e-3
+    alpha_max: float = 10.0
+    delta: float = 0.01
+    clip_c: float = 0.1
+    icm_lr: float = 1e-3
+    clip_rewards: bool = True
+    life_loss_terminal: bool = True
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ValueError(f"unknown method {self.method!r}; choose from {', '.join(METHODS)}")
+
+    @property
+    def diversity(self) -> str | None:
+        return {"div-a2c-pro": "proactive", "div-a2c-rea": "reactive"}.get(self.method)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+def nstep_returns(rewards: np.ndarray, dones: np.ndarray, last_value: np.ndarray,
+                  gamma: float) -> np.ndarray:
+    """G_t = r_t + gamma (1 - done_t) G_{t+1}, bootstrapped from V(s_T): (T, N) -> (T, N)."""
+    out = np.zeros_like(rewards)
+    g = last_value
+    for t in range(len(rewards) - 1, -1, -1):
+        g = rewards[t] + gamma * (1.0 - dones[t]) * g
+        out[t] = g
+    return out
+
+
+def a2c_loss(logits: torch.Tensor, values: torch.Tensor, actions: torch.Tensor,
+             returns: torch.Tensor, ent_coef: float, vf_coef: float) -> torch.Tensor:
+    """Eq. (3) as a loss: -log pi(a|s) (G - V(s)) - beta H(pi) + c_v (G - V(s))^2."""
+    logp = F.log_softmax(logits, dim=-1)
+    adv = returns - values
+    pg = -(logp.gather(1, actions[:, None]).squeeze(1) * adv.detach()).mean()
+    entropy = -(logp.exp() * logp).sum(-1).mean()
+    return pg - ent_coef * entropy + vf_coef * (adv ** 2).mean()
+
+
+def eq7_diversity(logits: torch.Tensor, prior_logits: list[torch.Tensor],
+                  prior_alpha: np.ndarray, clip_c: float) -> tuple[torch.Tensor, torch.Tensor]:
+    """E_s[mean_pi' alpha_pi' clip(D_KL(pi(s) || pi'(s)))] (Eq. 7 without the common alpha), and
+    the unclipped mean KL for Eq. (8). logits (B, A), n priors of (B, A), prior_alpha (n,)."""
+    kls = torch.stack([categorical_kl(logits, p) for p in prior_logits])  # (n, B)
+    w = torch.as_tensor(prior_alpha, dtype=kls.dtype, device=kls.device)[:, None]
+    return (w * clip_distance(kls, clip_c)).mean(), kls.detach().mean()
+
+
+class A2CTrainer:
+    columns = ("step", "frames", "episode", "return", "length", "success", "epsilon", "alpha",
+               "distance", "wall_time")
+
+    def __init__(self, cfg: A2CConfig, make_env: Callable[[int], gym.vector.VectorEnv],
+                 seed: int, device: torch.device | str = "cpu") -> None:
+        self.cfg, self.seed, self.device = cfg, seed, torch.device(device)
+        self.make_env = make_env
+        self.env = make_env(cfg.num_envs)
+        self.shape = obs_shape(self.env)
+        self.n_actions = int(self.env.single_action_space.n)
+        torch.manual_seed(seed)
+        self.model = ActorCritic(self.shape, self.n_actions, noisy=cfg.method == "noisy-a2c").to(
+            self.device)
+        self.opt = torch.optim.RMSprop(self.model.parameters(), lr=cfg.lr, alpha=cfg.rms_alpha,
+                                       eps=cfg.rms_eps)
+        self.icm = ICM(self.shape, self.n_actions).to(self.device) if cfg.method == (
+            "curiosity-a2c") else None
+        self.icm_opt = torch.optim.Adam(self.icm.parameters(), lr=cfg.icm_lr) if self.icm else None
+        self.priors: deque[tuple[ActorCritic, float]] = deque(maxlen=cfg.n_priors)
+        self.recent_returns: deque[float] = deque(maxlen=cfg.performance_episodes)
+        self.gen = torch.Generator().manual_seed(seed + 7)
+        self.alpha = cfg.alpha_init if cfg.diversity else 0.0
+        self.last_distance = float("nan")
+        self.rows: list[list[dict[str, Any]]] = [[]]
+        self.step, self.updates, self.elapsed, self.episodes = 0, 0, 0.0, 0
+        self._start_episodes()
+
+    def _start_episodes(self) -> None:
+        self.obs = as_batch(self.env.reset(seed=self.seed + 1000 * self.updates)[0])
+        self.tracker = EpisodeTracker(self.cfg.num_envs)
+
+    @property
+    def finished(self) -> bool:
+        return self.step >= self.cfg.total_steps
+
+    def _t(self, x: np.ndarray) -> torch.Tensor:
+        return torch.as_tensor(x, device=self.device)
+
+    def rollout(self, started: float) -> dict[str, np.ndarray]:
+        cfg, n = self.cfg, self.cfg.num_envs
+        obs = np.zeros((cfg.n_steps + 1, n, *self.shape), dtype=self.obs.dtype)
+        acts = np.zeros((cfg.n_steps, n), dtype=np.int64)
+        rews = np.zeros((cfg.n_steps, n), dtype=np.float32)
+        dones = np.zeros((cfg.n_steps, n), dtype=np.float32)
+        firsts = np.zeros((cfg.n_steps, n), dtype=bool)  # obs[t + 1] starts a new episode
+        for t in range(cfg.n_steps):
+            obs[t] = self.obs
+            with torch.no_grad():
+                logits, _ = self.model(self._t(self.obs))
+                a = torch.multinomial(F.softmax(logits, -1).cpu(), 1, generator=self.gen)
+            acts[t] = a.squeeze(1).numpy()
+            next_obs, reward, term, trunc, info = self.env.step(acts[t])
+            done = np.logical_or(term, trunc)
+            lost, ended = self.tracker.step(reward, done, info)
+            rews[t] = np.sign(reward) if cfg.clip_rewards else reward
+            dones[t] = done | (lost if cfg.life_loss_terminal else False)
+            firsts[t] = done
+            self.obs = as_batch(next_obs)
+            self.step += n
+            for _k, ret, length in ended:
+                self._log(ret, length, time.perf_counter() - started)
+        obs[-1] = self.obs
+        return {"obs": obs, "actions": acts, "rewards": rews, "dones": dones, "firsts": firsts}
+
+    def update(self, ro: dict[str, np.ndarray]) -> None:
+        cfg = self.cfg
+        T, n = ro["actions"].shape
+        obs = self._t(ro["obs"][:-1].reshape(T * n, *self.shape))
+        actions = self._t(ro["actions"].reshape(-1))
+        rewards = ro["rewards"]
+        if self.icm is not None:
+            # pairs whose successor is a new episode's first state carry no transition
+            nxt = self._t(ro["obs"][1:].reshape(T * n, *self.shape))
+            icm_loss, r_int, _ = self.icm(obs, nxt, actions)
+            self.icm_opt.zero_grad()
+            icm_loss.backward()
+            self.icm_opt.step()
+            r_int = r_int.cpu().numpy().reshape(T, n) * (1.0 - ro["firsts"])
+            rewards = rewards + r_int
+        with torch.no_grad():
+            _, last_v = self.model(self._t(ro["obs"][-1]))
+        returns = nstep_returns(rewards, ro["dones"], last_v.cpu().numpy(), cfg.gamma)
+        logits, values = self.model(obs)
+        loss = a2c_loss(logits, values, actions, self._t(returns.reshape(-1)), cfg.ent_coef,
+                        cfg.vf_coef)
+        if cfg.diversity is not None and self.priors:
+            with torch.no_grad():
+                prior_logits = [p(obs)[0] for p, _ in self.priors]
+            perf = np.array([perf for _, perf in self.priors])
+            prior_alpha = performance_based_alpha(perf, cfg.diversity)  # Eq. (9)
+            div, mean_kl = eq7_diversity(logits, prior_logits, prior_alpha, cfg.clip_c)
+            loss = loss - self.alpha * div
+            self.last_distance = float(mean_kl)
+            self.alpha = float(np.clip(distance_based_alpha(  # Eq. (8)
+                np.array([self.alpha]), np.array([self.last_distance]), cfg.delta)[0],
+                cfg.alpha_min, cfg.alpha_max))
+        self.opt.zero_grad()
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(self.model.parameters(), cfg.max_grad_norm)
+        self.opt.step()
+        self.updates += 1
+        if cfg.diversity is not None and self.updates % cfg.prior_every == 0:
+            self._freeze_prior()
+
+    def _freeze_prior(self) -> None:
+        """pi' := a frozen copy of pi, with P(pi') the mean of the last five episode returns."""
+        prior = copy.deepcopy(self.model).requires_grad_(False)
+        perf = float(np.mean(self.recent_returns)) if self.recent_returns else 0.0
+        self.priors.append((prior, perf))
+
+    def run(self, until: int | None = None, on_steps: Callable[[int], None] | None = None,
+            report_every: int = 1000, should_stop: Callable[[], bool] | None = None) -> None:
+        end = self.cfg.total_steps if until is None else min(until, self.cfg.total_steps)
+        started, reported = time.perf_counter() - self.elapsed, self.step
+        while self.step < end:
+            if self.cfg.method == "noisy-a2c":
+                reset_noise(self.model, self.gen)
+            self.update(self.rollout(started))
+            if on_steps is not None and self.step - reported >= report_every:
+                on_steps(self.step - reported)
+                reported = self.step
+            if should_stop is not None and should_stop():
+                break
+        self.elapsed = time.perf_counter() - started
+        if on_steps is not None and self.step > reported:
+            on_steps(self.step - reported)
+
+    def _log(self, ret: float, length: int, wall: float) -> None:
+        self.episodes += 1
+        self.recent_returns.append(ret)
+        self.rows[0].append({
+            "step": self.step, "frames": self.step * FRAME_SKIP, "episode": self.episodes,
+            "return": ret, "length": length, "success": None, "epsilon": None,
+            "alpha": self.alpha if self.cfg.diversity else None,
+            "distance": self.last_distance if self.cfg.diversity else None,
+            "wall_time": round(wall, 3)})
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything but the envs' own state: a resumed run starts fresh episodes."""
+        st = {"model": self.model.state_dict(), "opt": self.opt.state_dict(),
+              "priors": [(p.state_dict(), perf) for p, perf in self.priors],
+              "recent_returns": list(self.recent_returns), "gen": self.gen.get_state(),
+              "alpha": self.alpha, "last_distance": self.last_distance, "rows": self.rows[0],
+              "episodes": self.episodes, "updates": self.updates}
+        if self.icm is not None:
+            st["icm"], st["icm_opt"] = self.icm.state_dict(), self.icm_opt.state_dict()
+        return {"shared": {"step": self.step, "elapsed": self.elapsed, "seeds": [self.seed]},
+                "per_seed": {"state": [st]}}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        st = state["per_seed"]["state"][0]
+        self.model.load_state_dict(st["model"])
+        self.opt.load_state_dict(st["opt"])
+        self.priors.clear()
+        for sd, perf in st["priors"]:
+            prior = copy.deepcopy(self.model).requires_grad_(False)
+            prior.load_state_dict(sd)
+            self.priors.append((prior, perf))
+        self.recent_returns = deque(st["recent_returns"], maxlen=self.cfg.performance_episodes)
+        self.gen.set_state(st["gen"])
+        self.alpha, self.last_distance = st["alpha"], st["last_distance"]
+        self.rows, self.episodes, self.updates = [list(st["rows"])], st["episodes"], st["updates"]
+        if self.icm is not None:
+            self.icm.load_state_dict(st["icm"])
+            self.icm_opt.load_state_dict(st["icm_opt"])
+        self.step, self.elapsed = int(state["shared"]["step"]), float(state["shared"]["elapsed"])
+        self._start_episodes()
+
+    def close(self) -> None:
+        self.env.close()
