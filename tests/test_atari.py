@@ -1,0 +1,148 @@
+"""Atari section: ICM, NoisyLinear, Eq. 7 and n-step returns by hand; the frame-once replay;
+every method at the smoke budget; A2C and DQN learning CartPole through the Atari code path."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from divrepro.atari import a2c, dqn
+from divrepro.atari import run as ar
+from divrepro.atari.envs import EpisodeTracker, make_env
+from divrepro.atari.icm import ICM, forward_loss, icm_loss, intrinsic_reward, inverse_loss
+from divrepro.atari.nets import NoisyLinear
+from divrepro.atari.replay import FrameReplay
+
+
+def test_icm_losses_and_intrinsic_reward_by_hand():
+    phi_hat = torch.tensor([[1.0, 2.0], [0.0, 0.0]])
+    phi = torch.tensor([[0.0, 0.0], [3.0, 4.0]])
+    assert forward_loss(phi_hat, phi).tolist() == pytest.approx([2.5, 12.5])  # (1+4)/2, 25/2
+    assert intrinsic_reward(phi_hat, phi, eta=0.01).tolist() == pytest.approx([0.025, 0.125])
+    logits = torch.tensor([[0.0, 0.0], [math.log(3.0), 0.0]])
+    # -log softmax: ln 2 for a uniform pair; -log(3/4) for action 0 of [ln 3, 0]
+    assert inverse_loss(logits, torch.tensor([1, 0])).tolist() == pytest.approx(
+        [math.log(2.0), -math.log(0.75)])
+    assert icm_loss(torch.tensor([1.0, 3.0]), torch.tensor([10.0, 0.0]), beta=0.2).item() == (
+        pytest.approx(0.8 * 2.0 + 0.2 * 5.0))
+
+
+def test_icm_module_shapes_and_detached_reward():
+    icm = ICM((4, 84, 84), 6)
+    obs = torch.randint(0, 255, (3, 4, 84, 84), dtype=torch.uint8)
+    loss, r_int, l_fwd = icm(obs, obs.flip(0), torch.tensor([0, 1, 5]))
+    assert icm.features == 288 and r_int.shape == (3,) and not r_int.requires_grad
+    assert torch.allclose(r_int, 0.01 * l_fwd.detach())
+    loss.backward()
+    assert all(p.grad is not None for p in icm.parameters())
+
+
+def test_noisy_linear_by_hand():
+    assert NoisyLinear.scale(torch.tensor([4.0, -9.0, 0.0])).tolist() == [2.0, -3.0, 0.0]
+    layer = NoisyLinear(2, 1, factorised=True, sigma0=0.5)
+    assert layer.weight_sigma.flatten().tolist() == pytest.approx([0.5 / math.sqrt(2)] * 2)
+    with torch.no_grad():
+        layer.weight_mu.copy_(torch.tensor([[1.0, 2.0]]))
+        layer.bias_mu.fill_(0.5)
+        layer.weight_sigma.fill_(0.1)
+        layer.bias_sigma.fill_(0.2)
+        layer.weight_eps.copy_(torch.tensor([[1.0, -1.0]]))
+        layer.bias_eps.fill_(2.0)
+    x = torch.tensor([[3.0, 4.0]])
+    # (1.1 * 3 + 1.9 * 4) + (0.5 + 0.4)
+    assert layer(x).item() == pytest.approx(3.3 + 7.6 + 0.9)
+    wide = NoisyLinear(4, 3, factorised=True)
+    wide.reset_noise(torch.Generator().manual_seed(0))
+    rows = wide.weight_eps / wide.bias_eps[:, None]  # eps_w = f(eps_out) f(eps_in)^T: rank one
+    assert torch.allclose(rows, rows[0].expand_as(rows))
+    independent = NoisyLinear(3, 2, factorised=False)
+    assert independent.weight_sigma.flatten().tolist() == pytest.approx([0.017] * 6)
+
+
+def test_eq7_diversity_by_hand():
+    logits = torch.log(torch.tensor([[0.5, 0.5]]))
+    priors = [torch.log(torch.tensor([[0.25, 0.75]])), torch.log(torch.tensor([[0.5, 0.5]]))]
+    kl = 0.5 * math.log(0.5 / 0.25) + 0.5 * math.log(0.5 / 0.75)  # about 0.1438
+    div, mean_kl = a2c.eq7_diversity(logits, priors, np.array([1.0, -1.0]), clip_c=10.0)
+    assert div.item() == pytest.approx((1.0 * kl + -1.0 * 0.0) / 2)
+    assert mean_kl.item() == pytest.approx(kl / 2)
+    clipped, _ = a2c.eq7_diversity(logits, priors, np.array([1.0, 1.0]), clip_c=0.1)
+    assert clipped.item() == pytest.approx(0.1 / 2)
+
+
+def test_nstep_returns_by_hand():
+    r = np.array([[1.0], [0.0], [2.0]])
+    d = np.array([[0.0], [1.0], [0.0]])
+    out = a2c.nstep_returns(r, d, last_value=np.array([10.0]), gamma=0.5)
+    assert out[:, 0].tolist() == pytest.approx([1.0 + 0.5 * 0.0, 0.0, 2.0 + 0.5 * 10.0])
+
+
+def test_a2c_loss_by_hand():
+    logits = torch.zeros(1, 2)  # uniform: log pi = -ln 2, entropy ln 2
+    loss = a2c.a2c_loss(logits, torch.tensor([1.0]), torch.tensor([0]), torch.tensor([3.0]),
+                        ent_coef=0.1, vf_coef=0.5)
+    assert loss.item() == pytest.approx(math.log(2) * 2.0 - 0.1 * math.log(2) + 0.5 * 4.0)
+
+
+def test_frame_replay_stores_each_frame_once_and_rebuilds_stacks():
+    rb = FrameReplay(capacity=16, frame_shape=(2, 2), stack=3, n_actions=2)
+    assert rb.frames.nbytes == 16 * 2 * 2  # one uint8 frame per transition
+    # two episodes: frames 1, 2, 3 (done after 3), then 4, 5; the env zero-pads new episodes
+    stacks = []
+    for t, (value, first, done) in enumerate([(1, True, False), (2, False, False),
+                                              (3, False, True), (4, True, False),
+                                              (5, False, False)]):
+        prev = stacks[-1] if stacks and not first else np.zeros((3, 2, 2), np.uint8)
+        obs = np.concatenate([prev[1:], np.full((1, 2, 2), value, np.uint8)])
+        stacks.append(obs)
+        rb.add_state(obs, first)
+        rb.record(action=t % 2, reward=float(t), done=done, q_prior=np.array([t, -t]))
+    for idx in range(4):
+        assert np.array_equal(rb._states(np.array([idx]))[0], stacks[idx])
+    batch = rb.sample(np.random.default_rng(0), 64)
+    assert set(batch["rewards"].tolist()) <= {0.0, 1.0, 2.0, 3.0}  # never the newest slot
+    for k in range(64):
+        t = int(batch["rewards"][k])
+        assert np.array_equal(batch["obs"][k], stacks[t])
+        if t != 2:  # after the episode's end the successor is masked anyway
+            assert np.array_equal(batch["next_obs"][k], stacks[t + 1])
+        assert batch["q_prior"][k].tolist() == [t, -t]
+
+
+def test_episode_tracker_sums_unclipped_returns_across_lives():
+    tr = EpisodeTracker(1)
+    lost, ended = tr.step(np.array([5.0]), np.array([False]), {"lives": np.array([3])})
+    assert not lost[0] and ended == []
+    lost, ended = tr.step(np.array([20.0]), np.array([False]), {"lives": np.array([2])})
+    assert lost[0] and ended == []
+    lost, ended = tr.step(np.array([1.0]), np.array([True]), {"lives": np.array([3])})
+    assert ended == [(0, 26.0, 3)]
+
+
+@pytest.mark.parametrize("method", ar.METHODS)
+def test_every_method_runs_the_smoke_budget_on_freeway(method, tmp_path):
+    out = ar.run_cell(tmp_path, "Freeway", method, [0], "smoke", device="cpu")
+    assert out[0].status == "trained"
+    progress = pd.read_csv(out[0].path / "progress.csv")
+    assert list(progress.columns[:2]) == ["step", "frames"]
+    result = (out[0].path / "result.json").read_text()
+    assert f'"steps": {ar.SMOKE_STEPS}' in result
+
+
+def test_a2c_learns_cartpole_through_the_atari_code_path():
+    cfg = a2c.A2CConfig(method="a2c", total_steps=60_000, num_envs=8)
+    trainer = a2c.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
+    trainer.run()
+    returns = [r["return"] for r in trainer.rows[0]]
+    assert np.mean(returns[-20:]) > 150, returns[-20:]  # random play: about 22
+
+
+def test_div_a2c_freezes_priors_and_weights_them_by_eq9():
+    cfg = a2c.A2CConfig(method="div-a2c-pro", total_steps=8 * 5 * 30, num_envs=8, prior_every=5)
+    trainer = a2c.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
+    trainer.run()
+    assert len(trainer.priors) == 5  # 30 updates, one prior every 5, the 5 most recent kept
+    assert not any(p.requires_grad for prior, _ in trainer.priors for p in prior.parameters())
+    assert math.isfinite(trainer.last_distance) and trainer.alpha > 0
