@@ -27,4 +27,23 @@ METHOD_LABELS = {
     "noisy-dqn": "Noisy-DQN",
     "div-dqn": "Div-DQN",
     "div-dqn-linear": "Div-DQN (Linear)",
+    "div-dqn-dis": "Div-DQN (Dis)",
+    "curiosity-dqn": "Curiosity-DQN",
+    "a2c": "Vanilla-A2C",
+    "noisy-a2c": "Noisy-A2C",
+    "curiosity-a2c": "Curiosity-A2C",
+    "div-a2c-pro": "Div-A2C (Pro)",
+    "div-a2c-rea": "Div-A2C (Rea)",
+    "ddpg-ou": "DDPG (OU Noise)",
+    "ddpg-param": "DDPG (Param Noise)",
+    "ddpg-div-linear": "DDPG (Div-Linear)",
+    "ddpg-div-dis": "DDPG (Div-Dis)",
+}
+
+# Human and random reference scores (Badia et al. 2020, as rliable's Atari tables) for
+# human-normalised scores: (score - random) / (human - random).
+ATARI_REFERENCE = {
+    "Alien": (227.8, 7127.7), "BankHeist": (14.2, 753.1), "Enduro": (0.0, 860.5),
+    "Freeway": (0.0, 29.6), "Frostbite": (65.2, 4334.7), "MontezumaRevenge": (0.0, 4753.3),
+    "Qbert": (163.9, 13455.0), "Venture": (0.0, 1187.5),
 }

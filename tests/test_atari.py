@@ -146,3 +146,12 @@ def test_div_a2c_freezes_priors_and_weights_them_by_eq9():
     assert len(trainer.priors) == 5  # 30 updates, one prior every 5, the 5 most recent kept
     assert not any(p.requires_grad for prior, _ in trainer.priors for p in prior.parameters())
     assert math.isfinite(trainer.last_distance) and trainer.alpha > 0
+
+
+def test_dqn_learns_cartpole_through_the_atari_code_path():
+    cfg = dqn.AtariDQNConfig(method="dqn", total_steps=20_000, learning_starts=1_000, lr=1e-3,
+                             train_freq=1, target_update=500, buffer_size=20_000, eps_final=0.02)
+    trainer = dqn.AtariDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
+    trainer.run()
+    returns = [r["return"] for r in trainer.rows[0]]
+    assert np.mean(returns[-20:]) > 120, returns[-20:]  # random play: about 22

@@ -6,7 +6,7 @@ import html
 from pathlib import Path
 
 from divrepro.errors import UserError
-from divrepro.report import figures
+from divrepro.report import figures, scores
 from divrepro.report.claims import claim_frame, claims_markdown, verdict_frame
 from divrepro.report.load import find_runs
 from divrepro.report.table1 import table1_frame, table1_latex, table1_markdown
@@ -77,15 +77,42 @@ def build_report(runs_dir: Path, out: Path, pages: bool = True) -> list[Path]:
         atomic_write_text(tables_dir / name, text)
         written.append(tables_dir / name)
 
+    sections_md = []
+    for section, title, budget_note in (
+            ("mujoco", "MuJoCo final scores (Fig. 5 tasks)",
+             "Mean over seeds of each seed's mean return over its last ten training episodes."),
+            ("atari", "Atari final scores (Figs. 3 and 4 games)",
+             "Mean over seeds of each seed's mean unclipped return over its last ten training "
+             "episodes (full games, all lives).")):
+        df = scores.final_scores(runs, section)
+        if df.empty:
+            continue
+        md_s = f"## {title}\n\n{budget_note}\n\n" + scores.scores_markdown(df, section)
+        sections_md.append(md_s)
+        for name, text in ((f"{section}_scores.md", md_s + "\n"),
+                           (f"{section}_scores.csv", df.to_csv(index=False, float_format="%.4f"))):
+            atomic_write_text(tables_dir / name, text)
+            written.append(tables_dir / name)
+    agg = scores.atari_aggregate(runs)
+    if not agg.empty:
+        md_a = ("## Atari aggregate\n\nInterquartile mean of human-normalised final scores "
+                "across games, 95% stratified-bootstrap CI (rliable).\n\n"
+                + scores.aggregate_markdown(agg))
+        sections_md.append(md_a)
+        for name, text in (("atari_aggregate.md", md_a + "\n"),
+                           ("atari_aggregate.csv", agg.to_csv(index=False, float_format="%.4f"))):
+            atomic_write_text(tables_dir / name, text)
+            written.append(tables_dir / name)
+
     images = (figures.heatmaps(runs, figs_dir) + figures.learning_curves(runs, figs_dir)
-              + figures.mujoco_curves(runs, figs_dir))
+              + figures.mujoco_curves(runs, figs_dir) + figures.atari_curves(runs, figs_dir))
     written += images
 
     if not pages:
         return written
     rel = [p.relative_to(out) for p in images]
     readme = ["# divrepro report", "", f"Built from {len(runs)} finished runs in `{runs_dir}`.",
-              "", md, "", claims, "", "## Figures", ""]
+              "", md, "", claims, "", *[x + "\n" for x in sections_md], "## Figures", ""]
     readme += [f"![{p.stem}]({p.as_posix()})" for p in rel]
     atomic_write_text(Path(out) / "README.md", "\n".join(readme) + "\n")
     page = ["<!doctype html><html><head><meta charset='utf-8'><title>divrepro report</title>",
@@ -94,7 +121,8 @@ def build_report(runs_dir: Path, out: Path, pages: bool = True) -> list[Path]:
             "padding:4px 8px}img{max-width:100%}</style></head><body>",
             "<h1>divrepro report</h1>",
             f"<p>Built from {len(runs)} finished runs in <code>{html.escape(str(runs_dir))}"
-            "</code>.</p>", _md_table_to_html(md), _md_table_to_html(claims), "<h2>Figures</h2>"]
+            "</code>.</p>", _md_table_to_html(md), _md_table_to_html(claims),
+            *[_md_table_to_html(x) for x in sections_md], "<h2>Figures</h2>"]
     page += [f"<figure><img src='{p.as_posix()}' alt='{p.stem}'><figcaption>{p.stem}"
              "</figcaption></figure>" for p in rel]
     page.append("</body></html>")

@@ -113,6 +113,28 @@ def learning_curves(runs: list[Run], out_dir: Path, points: int = 100) -> list[P
 
 DDPG_COLORS = {"ddpg-ou": "tab:blue", "ddpg-param": "tab:orange", "ddpg-div-linear": "tab:olive",
                "ddpg-div-dis": "tab:green"}
+ATARI_COLORS = {"dqn": "tab:blue", "noisy-dqn": "tab:orange", "curiosity-dqn": "tab:purple",
+                "div-dqn-linear": "tab:olive", "div-dqn-dis": "tab:green", "a2c": "tab:blue",
+                "noisy-a2c": "tab:orange", "curiosity-a2c": "tab:purple",
+                "div-a2c-pro": "tab:green", "div-a2c-rea": "tab:olive"}
+
+
+def _median_iqr_panel(ax: plt.Axes, by_method: dict[str, list[Run]], colors: dict[str, str],
+                      x: str = "step", points: int = 100) -> None:
+    """Median and IQR over seeds of the running last-10-episode return against ``x``."""
+    for m in [m for m in colors if m in by_method]:
+        seeds = [r for r in by_method[m] if len(r.progress)]
+        if not seeds:
+            continue
+        scale = 4 if x == "frames" else 1
+        total = max(int(r.result.get("steps", r.progress["step"].max())) for r in seeds) * scale
+        grid = np.linspace(0, total, points)
+        curves = np.stack([curve_on_grid(r.progress[x].to_numpy(),
+                           running_last_k_mean(r.progress["return"].to_numpy()), grid)
+                           for r in seeds])
+        med, lo, hi = median_iqr(curves)
+        ax.plot(grid, med, color=colors[m], label=f"{METHOD_LABELS.get(m, m)} (n={len(seeds)})")
+        ax.fill_between(grid, lo, hi, color=colors[m], alpha=0.2)
 
 
 def mujoco_curves(runs: list[Run], out_dir: Path, points: int = 100) -> list[Path]:
@@ -126,16 +148,7 @@ def mujoco_curves(runs: list[Run], out_dir: Path, points: int = 100) -> list[Pat
     tasks = sorted(groups)
     fig, axes = plt.subplots(1, len(tasks), figsize=(4.5 * len(tasks), 3.4), squeeze=False)
     for ax, task in zip(axes[0], tasks):
-        for m in [m for m in DDPG_COLORS if m in groups[task]]:
-            seeds = groups[task][m]
-            total = max(int(r.result.get("steps", r.progress["step"].max())) for r in seeds)
-            grid = np.linspace(0, total, points)
-            curves = np.stack([curve_on_grid(r.progress["step"].to_numpy(),
-                               running_last_k_mean(r.progress["return"].to_numpy()), grid)
-                               for r in seeds])
-            med, lo, hi = median_iqr(curves)
-            ax.plot(grid, med, color=DDPG_COLORS[m], label=f"{m} (n={len(seeds)})")
-            ax.fill_between(grid, lo, hi, color=DDPG_COLORS[m], alpha=0.2)
+        _median_iqr_panel(ax, groups[task], DDPG_COLORS, points=points)
         ax.set_title(task, fontsize=10)
         ax.set_xlabel("env steps")
         ax.set_ylabel("last-10-episode return")
@@ -146,3 +159,42 @@ def mujoco_curves(runs: list[Run], out_dir: Path, points: int = 100) -> list[Pat
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return [path]
+
+
+def atari_curves(runs: list[Run], out_dir: Path, points: int = 100) -> list[Path]:
+    """Figs. 3 (DQN family) and 4 (A2C family): a 2x4 grid of games each, median and IQR over
+    seeds of the running mean of the last ten unclipped training-episode returns vs frames."""
+    from divrepro.atari.envs import GAMES
+
+    written = []
+    for fam, fig_no in (("dqn", 3), ("a2c", 4)):
+        groups: dict[str, dict[str, list[Run]]] = {}
+        for run in runs:
+            if run.section == "atari" and run.spec.get("family") == fam and len(run.progress):
+                groups.setdefault(run.spec["env"]["game"], {}).setdefault(
+                    run.method, []).append(run)
+        if not groups:
+            continue
+        games = [g for g in GAMES if g in groups] + sorted(set(groups) - set(GAMES))
+        cols = min(4, len(games))
+        rows = -(-len(games) // cols)
+        fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False)
+        for ax in axes.flat[len(games):]:
+            ax.axis("off")
+        for ax, game in zip(axes.flat, games):
+            _median_iqr_panel(ax, groups[game], ATARI_COLORS, x="frames", points=points)
+            ax.set_title(game, fontsize=10)
+            ax.set_xlabel("frames")
+            ax.set_ylabel("last-10-episode return")
+            ax.legend(fontsize=6)
+        budgets = sorted({int(r.result.get("steps", 0)) for g in groups.values()
+                          for rs in g.values() for r in rs})
+        fig.suptitle(f"Atari, {fam.upper()} family (Fig. {fig_no} layout): median and IQR over "
+                     f"seeds; budgets (agent steps): {', '.join(f'{b:,}' for b in budgets)}",
+                     fontsize=10)
+        fig.tight_layout()
+        path = out_dir / f"atari_{fam}_curves.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    return written

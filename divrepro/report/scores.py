@@ -1,0 +1,112 @@
+"""Final-score tables for the MuJoCo and Atari sections, and the Atari aggregate (IQM of
+human-normalised scores with stratified-bootstrap CIs, by rliable)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from divrepro.paper import ATARI_REFERENCE, METHOD_LABELS
+from divrepro.report.load import Run
+
+CELL_KEY = {"mujoco": "task", "atari": "game"}
+
+
+def final_scores(runs: list[Run], section: str) -> pd.DataFrame:
+    """One row per (task or game, method): seeds, budget and the mean of the last ten training
+    episodes' returns per seed (mean, sd, median over seeds), plus MuJoCo's success rate."""
+    key = CELL_KEY[section]
+    rows = []
+    for run in runs:
+        if run.section != section:
+            continue
+        rows.append({key: run.spec["env"][key], "method": run.method, "seed": run.seed,
+                     "steps": int(run.result.get("steps", 0)),
+                     "episodes": int(run.result.get("episodes", 0)),
+                     "last10": run.result.get("last10_return"),
+                     "success": run.result.get("last10_success")})
+    if not rows:
+        return pd.DataFrame()
+    df = pd.DataFrame(rows)
+    out = df.groupby([key, "method"], sort=True).agg(
+        seeds=("seed", "count"), steps=("steps", "max"), episodes=("episodes", "sum"),
+        mean=("last10", "mean"), sd=("last10", "std"), median=("last10", "median"),
+        success=("success", "mean")).reset_index()
+    out["label"] = out["method"].map(lambda m: METHOD_LABELS.get(m, m))
+    return out
+
+
+def scores_markdown(df: pd.DataFrame, section: str) -> str:
+    if df.empty:
+        return ""
+    key = CELL_KEY[section]
+    head = [f"| {key} | method | seeds | steps/seed | mean last-10 return | sd | median |"
+            + (" last-10 success |" if section == "mujoco" else "")]
+    head.append("|" + "---|" * (8 if section == "mujoco" else 7))
+    for r in df.itertuples():
+        def fmt(v: float) -> str:
+            return "-" if v is None or not np.isfinite(v) else f"{v:.2f}"
+
+        line = (f"| {getattr(r, key)} | {r.label} | {r.seeds} | {r.steps:,} | {fmt(r.mean)} | "
+                f"{fmt(r.sd)} | {fmt(r.median)} |")
+        if section == "mujoco":
+            line += f" {fmt(r.success)} |"
+        head.append(line)
+    return "\n".join(head)
+
+
+def human_normalised(score: float, game: str) -> float:
+    random, human = ATARI_REFERENCE[game]
+    return (score - random) / (human - random)
+
+
+def atari_aggregate(runs: list[Run], reps: int = 2000, seed: int = 0) -> pd.DataFrame:
+    """IQM of human-normalised last-10 returns across games, per method, with 95% stratified
+    bootstrap CIs (rliable). Each method is aggregated over the games it has runs on (the
+    ``games`` column says how many), its seed count cut to its smallest over those games
+    (rliable wants a full runs x games matrix)."""
+    scores: dict[str, dict[str, list[float]]] = {}
+    budgets: dict[str, set[int]] = {}
+    for run in runs:
+        game = run.spec.get("env", {}).get("game")
+        last10 = run.result.get("last10_return")
+        if run.section != "atari" or game not in ATARI_REFERENCE or last10 is None:
+            continue
+        scores.setdefault(run.method, {}).setdefault(game, []).append(
+            human_normalised(float(last10), game))
+        budgets.setdefault(run.method, set()).add(int(run.result.get("steps", 0)))
+    rows = []
+    for method, by_game in sorted(scores.items()):
+        games = sorted(by_game)
+        n = min(len(v) for v in by_game.values())
+        matrix = np.array([[by_game[g][k] for g in games] for k in range(n)])  # (runs, games)
+        point, interval = _iqm_with_ci(matrix, reps, seed)
+        rows.append({"method": method, "label": METHOD_LABELS.get(method, method),
+                     "games": len(games), "seeds": n, "iqm": point, "ci_low": interval[0],
+                     "ci_high": interval[1],
+                     "steps": ", ".join(f"{b:,}" for b in sorted(budgets[method]))})
+    return pd.DataFrame(rows)
+
+
+def _iqm_with_ci(matrix: np.ndarray, reps: int, seed: int) -> tuple[float, tuple[float, float]]:
+    from rliable import library as rly
+    from rliable import metrics
+
+    np.random.seed(seed)  # rliable's bootstrap draws from numpy's global state
+
+    def iqm(x: np.ndarray) -> np.ndarray:
+        return np.array([metrics.aggregate_iqm(x)])
+
+    point, interval = rly.get_interval_estimates({"m": matrix}, iqm, reps=reps)
+    return float(point["m"][0]), (float(interval["m"][0, 0]), float(interval["m"][1, 0]))
+
+
+def aggregate_markdown(df: pd.DataFrame) -> str:
+    if df.empty:
+        return ""
+    lines = ["| method | games | seeds | IQM human-normalised | 95% CI | steps/seed |",
+             "|---|---|---|---|---|---|"]
+    for r in df.itertuples():
+        lines.append(f"| {r.label} | {r.games} | {r.seeds} | {r.iqm:.3f} | "
+                     f"[{r.ci_low:.3f}, {r.ci_high:.3f}] | {r.steps} |")
+    return "\n".join(lines)
