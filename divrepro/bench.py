@@ -24,6 +24,7 @@ class BenchRow:
     seeds: int
     lockstep_steps_per_s: float  # env steps per second of each seed
     threads: int = 1
+    ref: str | None = None  # the SB3 row this one is compared with (default: the only one)
 
     @property
     def total_steps_per_s(self) -> float:

@@ -416,13 +416,15 @@ def bench_gridworld(
 def print_bench(title: str, rows: list, machine: dict[str, str]) -> None:
     """One table: each row's steps/s, and its ratio to its own 1-seed and to SB3's rate."""
     single = {(r.name, r.threads): r.total_steps_per_s for r in rows if r.seeds == 1}
-    sb3_rate = {r.threads: r.total_steps_per_s for r in rows if r.name.startswith("stable")}
+    sb3 = {(r.name, r.threads): r.total_steps_per_s for r in rows if r.name.startswith("stable")}
+    sb3_rate = {t: v for (_, t), v in sb3.items()}
     table = Table(title=f"{title} (" + ", ".join(f"{k} {v}" for k, v in machine.items()) + ")")
     for col in ("implementation", "threads", "seeds", "steps/s of each seed",
                 "steps/s summed over seeds", "x own 1-seed", "x SB3"):
         table.add_column(col, justify="right")
     for r in rows:
-        base, ref = single.get((r.name, r.threads)), sb3_rate.get(r.threads)
+        base = single.get((r.name, r.threads))
+        ref = sb3.get((r.ref, r.threads)) if r.ref else sb3_rate.get(r.threads)
         table.add_row(r.name, str(r.threads), str(r.seeds), f"{r.lockstep_steps_per_s:,.0f}",
                       f"{r.total_steps_per_s:,.0f}",
                       f"{r.total_steps_per_s / base:.1f}" if base else "-",
@@ -458,6 +460,34 @@ def bench_mujoco(
     print_bench("MuJoCo DDPG training throughput", rows, machine)
     if sb3 and not any(r.name.startswith("stable") for r in rows):
         console.print("stable-baselines3 is not installed: pip install -e '.[bench]'")
+
+
+@bench_app.command("atari")
+def bench_atari(
+    method: Annotated[list[str] | None, typer.Option(
+        help="Methods to time; repeatable. [default: dqn, div-dqn-dis, a2c, div-a2c-pro]")
+    ] = None,
+    steps: Annotated[int, typer.Option(help="Timed agent steps per measurement.")] = 2000,
+    warmup: Annotated[int, typer.Option(help="Untimed steps before learning starts.")] = 1000,
+    sb3: Annotated[bool, typer.Option(
+        help="Also time Stable-Baselines3's DQN and A2C (needs the 'bench' extra).")] = True,
+    device: Annotated[str, typer.Option(help="cpu, cuda or auto.")] = "cpu",
+    threads: Annotated[int, typer.Option(help="torch intra-op threads.")] = 1,
+) -> None:
+    """Agent steps/s on Freeway of the DQN and A2C learners, beside SB3's (same nets, ratio)."""
+    from divrepro.atari.run import METHODS
+    from divrepro.bench_atari import run_atari_bench
+
+    methods = method or ["dqn", "div-dqn-dis", "a2c", "div-a2c-pro"]
+    for m in methods:
+        if m not in METHODS:
+            raise UserError(f"unknown --method {m!r}; choose from {', '.join(METHODS)}")
+    if steps < 80 or warmup < 64 or threads < 1:
+        raise UserError("--steps must be >= 80, --warmup >= 64, --threads >= 1")
+    dev = str(resolve_device(device))
+    with console.status("timing (this trains for real)..."):
+        rows, machine = run_atari_bench(methods, steps, warmup, sb3, dev, threads)
+    print_bench("Atari training throughput (agent steps/s)", rows, machine)
 
 
 sweep_app = typer.Typer(help="Run a whole section's grid: resumable, locked, parallel.",

@@ -61,17 +61,22 @@ def linear(noisy: bool, factorised: bool, n_in: int, n_out: int) -> nn.Module:
 
 
 class NatureCNN(nn.Module):
-    """Mnih et al. (2015): 32 8x8/4, 64 4x4/2, 64 3x3/1 convolutions, ReLU; uint8 frames / 255."""
+    """Mnih et al. (2015): 32 8x8/4, 64 4x4/2, 64 3x3/1 convolutions, ReLU; uint8 frames / 255.
+
+    Weights and activations are channels-last: oneDNN's convolutions run a training update
+    about 20% faster that way on the CPU (benchmarks/, REPRODUCE.md)."""
 
     def __init__(self, in_channels: int = 4) -> None:
         super().__init__()
         self.convs = nn.Sequential(
             nn.Conv2d(in_channels, 32, 8, 4), nn.ReLU(), nn.Conv2d(32, 64, 4, 2), nn.ReLU(),
-            nn.Conv2d(64, 64, 3, 1), nn.ReLU(), nn.Flatten())
+            nn.Conv2d(64, 64, 3, 1), nn.ReLU())
+        self.convs.to(memory_format=torch.channels_last)
         self.out_features = 64 * 7 * 7
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.convs(x.float() / 255.0)
+        x = (x.float() / 255.0).contiguous(memory_format=torch.channels_last)
+        return self.convs(x).flatten(1)
 
 
 class MLPTorso(nn.Module):
