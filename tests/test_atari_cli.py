@@ -1,0 +1,104 @@
+"""Atari through the CLI and the report; resume; the rliable aggregate on hand-made runs."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from divrepro import checkpoint
+from divrepro.atari import a2c, dqn
+from divrepro.atari import run as ar
+from divrepro.atari.envs import make_env
+from divrepro.report.build import build_report
+from divrepro.report.load import Run
+from divrepro.report.scores import atari_aggregate, human_normalised
+
+CLI = [sys.executable, "-m", "divrepro.cli"]
+
+
+def test_atari_cli_smoke_then_skip_and_bad_inputs(tmp_path):
+    runs = tmp_path / "runs"
+    cmd = CLI + ["atari", "--game", "Qbert", "--method", "div-a2c-rea", "--seeds", "1",
+                 "--budget", "smoke", "--device", "cpu", "--runs-dir", str(runs)]
+    env = {**os.environ, "COLUMNS": "200"}
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
+    assert r.returncode == 0, r.stderr
+    seed_dir = runs / "atari" / "Qbert" / "div-a2c-rea" / "seed-0"
+    spec = json.loads((seed_dir / "config.json").read_text())["run"]
+    assert spec["env"]["sticky_actions"] == 0.0 and spec["agent"]["n_priors"] == 5
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
+    assert r.returncode == 0 and "already finished" in r.stdout + r.stderr
+    for bad in (["--game", "Pong"], ["--method", "ppo"], ["--budget", "huge"],
+                ["--steps", "0"], ["--device", "tpu"], ["--replay-size", "5"]):
+        r = subprocess.run(CLI + ["atari", *bad, "--runs-dir", str(runs)], capture_output=True,
+                           text=True, timeout=120)
+        assert r.returncode == 2 and r.stderr.count("\n") == 1, (bad, r.stderr)
+        assert "Traceback" not in r.stderr
+
+
+def test_report_renders_atari_curves_and_scores(tmp_path):
+    for method in ("a2c", "div-a2c-pro", "dqn"):
+        ar.run_cell(tmp_path / "runs", "CartPole-v1", method, [0, 1], "smoke", steps=3_000,
+                    device="cpu")
+    written = build_report(tmp_path / "runs", tmp_path / "rep")
+    names = {p.name for p in written}
+    assert {"atari_a2c_curves.png", "atari_dqn_curves.png", "atari_scores.md"} <= names
+    table = (tmp_path / "rep" / "tables" / "atari_scores.md").read_text()
+    assert "Div-A2C (Pro) | 2 | 3,000" in table
+
+
+def test_human_normalised_by_hand():
+    assert human_normalised(29.6, "Freeway") == pytest.approx(1.0)
+    assert human_normalised(227.8, "Alien") == pytest.approx(0.0)
+    assert human_normalised(0.5 * 1187.5, "Venture") == pytest.approx(0.5)
+
+
+def _fake(game: str, method: str, seed: int, last10: float) -> Run:
+    spec = {"section": "atari", "env": {"game": game}, "method": method, "seed": seed,
+            "family": "dqn"}
+    return Run(Path("."), spec, pd.DataFrame(), {"last10_return": last10, "steps": 100})
+
+
+def test_atari_aggregate_iqm_matches_hand_value():
+    # four runs on one game with normalised scores 0, 0.1, 0.2, 1.0: the IQM is the mean of
+    # the middle two = 0.15
+    runs = [_fake("Freeway", "dqn", k, 29.6 * v) for k, v in enumerate([0.0, 0.1, 0.2, 1.0])]
+    agg = atari_aggregate(runs, reps=200)
+    row = agg.iloc[0]
+    assert row["games"] == 1 and row["seeds"] == 4
+    assert row["iqm"] == pytest.approx(0.15)
+    assert row["ci_low"] <= 0.15 <= row["ci_high"]
+
+
+@pytest.mark.parametrize("family", ["dqn", "a2c"])
+def test_resume_continues_from_a_checkpoint(family):
+    if family == "dqn":
+        cfg = dqn.AtariDQNConfig(method="div-dqn-dis", total_steps=600, learning_starts=100,
+                                 buffer_size=600)
+
+        def make():
+            return dqn.AtariDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
+    else:
+        cfg = a2c.A2CConfig(method="div-a2c-pro", total_steps=1_600, num_envs=4, prior_every=2)
+
+        def make():
+            return a2c.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
+    part = make()
+    part.run(until=cfg.total_steps // 2)
+    blob = checkpoint.encode(checkpoint.split(part.state_dict(), 0))
+    resumed = make()
+    resumed.load_state_dict(checkpoint.merge([checkpoint.decode(blob)]))
+    assert resumed.step == part.step and len(resumed.rows[0]) == len(part.rows[0])
+    net = resumed.q if family == "dqn" else resumed.model
+    ref = part.q if family == "dqn" else part.model
+    assert all(np.array_equal(a.detach().numpy(), b.detach().numpy())
+               for a, b in zip(net.parameters(), ref.parameters()))
+    if family == "a2c":
+        assert len(resumed.priors) == len(part.priors) > 0
+    resumed.run()
+    assert resumed.finished and resumed.rows[0][-1]["step"] <= cfg.total_steps
