@@ -272,7 +272,9 @@ def mujoco(
 
 @app.command()
 def report(
-    runs_dir: Annotated[Path, typer.Option(help="Runs directory to read.")] = Path("runs"),
+    runs_dir: Annotated[list[Path] | None, typer.Option(
+        help="Runs directory to read; repeatable (the runs of all are combined). "
+             "[default: runs]")] = None,
     out: Annotated[Path, typer.Option(help="Report directory to write.")] = Path("report"),
     pages: Annotated[bool, typer.Option(
         help="Also write index.html and README.md (--no-pages: only tables/ and figures/).")
@@ -281,7 +283,7 @@ def report(
     """Render Table 1, Fig. 2 heatmaps and learning curves from the runs found."""
     from divrepro.report.build import build_report
 
-    written = build_report(runs_dir, out, pages)
+    written = build_report(runs_dir or [Path("runs")], out, pages)
     where = f" (open {out / 'index.html'})" if pages else ""
     console.print(f"wrote {len(written)} files to {out}/{where}")
 

@@ -51,13 +51,15 @@ def _md_table_to_html(md: str) -> str:
     return "\n".join(parts)
 
 
-def build_report(runs_dir: Path, out: Path, pages: bool = True) -> list[Path]:
+def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True) -> list[Path]:
     """Read every finished run below ``runs_dir`` and write the report into ``out``.
 
     ``pages=False`` writes only ``tables/`` and ``figures/`` (how the committed copies at the
     repository's top level are regenerated without touching its README.md).
     """
-    runs = find_runs(runs_dir)
+    dirs = [Path(runs_dir)] if isinstance(runs_dir, (str, Path)) else [Path(d) for d in runs_dir]
+    runs = [run for d in dirs for run in find_runs(d)]
+    where = ", ".join(str(d) for d in dirs)
     tables_dir, figs_dir = _prepare(Path(out))
     written: list[Path] = []
 
@@ -111,7 +113,7 @@ def build_report(runs_dir: Path, out: Path, pages: bool = True) -> list[Path]:
     if not pages:
         return written
     rel = [p.relative_to(out) for p in images]
-    readme = ["# divrepro report", "", f"Built from {len(runs)} finished runs in `{runs_dir}`.",
+    readme = ["# divrepro report", "", f"Built from {len(runs)} finished runs in `{where}`.",
               "", md, "", claims, "", *[x + "\n" for x in sections_md], "## Figures", ""]
     readme += [f"![{p.stem}]({p.as_posix()})" for p in rel]
     atomic_write_text(Path(out) / "README.md", "\n".join(readme) + "\n")
@@ -120,7 +122,7 @@ def build_report(runs_dir: Path, out: Path, pages: bool = True) -> list[Path]:
             "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;"
             "padding:4px 8px}img{max-width:100%}</style></head><body>",
             "<h1>divrepro report</h1>",
-            f"<p>Built from {len(runs)} finished runs in <code>{html.escape(str(runs_dir))}"
+            f"<p>Built from {len(runs)} finished runs in <code>{html.escape(where)}"
             "</code>.</p>", _md_table_to_html(md), _md_table_to_html(claims),
             *[_md_table_to_html(x) for x in sections_md], "<h2>Figures</h2>"]
     page += [f"<figure><img src='{p.as_posix()}' alt='{p.stem}'><figcaption>{p.stem}"
