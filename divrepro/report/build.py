@@ -82,7 +82,10 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True) -> 
     sections_md = []
     for section, title, budget_note in (
             ("mujoco", "MuJoCo final scores (Fig. 5 tasks)",
-             "Mean over seeds of each seed's mean return over its last ten training episodes."),
+             "Mean over seeds of each seed's mean return over its last ten training episodes; "
+             "'mean during training' averages the running last-10 return over all episodes "
+             "(higher: scored earlier); 'last-10 success' is the share of the last ten "
+             "episodes with any reward (the sparse tasks)."),
             ("atari", "Atari final scores (Figs. 3 and 4 games)",
              "Mean over seeds of each seed's mean unclipped return over its last ten training "
              "episodes (full games, all lives).")):

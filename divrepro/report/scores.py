@@ -8,6 +8,7 @@ import pandas as pd
 
 from divrepro.paper import ATARI_REFERENCE, METHOD_LABELS
 from divrepro.report.load import Run
+from divrepro.stats import running_last_k_mean
 
 CELL_KEY = {"mujoco": "task", "atari": "game"}
 
@@ -24,6 +25,7 @@ def final_scores(runs: list[Run], section: str) -> pd.DataFrame:
                      "steps": int(run.result.get("steps", 0)),
                      "episodes": int(run.result.get("episodes", 0)),
                      "last10": run.result.get("last10_return"),
+                     "during": _mean_during_training(run),
                      "success": run.result.get("last10_success")})
     if not rows:
         return pd.DataFrame()
@@ -31,9 +33,16 @@ def final_scores(runs: list[Run], section: str) -> pd.DataFrame:
     out = df.groupby([key, "method"], sort=True).agg(
         seeds=("seed", "count"), steps=("steps", "max"), episodes=("episodes", "sum"),
         mean=("last10", "mean"), sd=("last10", "std"), median=("last10", "median"),
-        success=("success", "mean")).reset_index()
+        success=("success", "mean"), during=("during", "mean")).reset_index()
     out["label"] = out["method"].map(lambda m: METHOD_LABELS.get(m, m))
     return out
+
+
+def _mean_during_training(run: Run) -> float | None:
+    """Mean of the running last-10 return over all episodes: how early a method scores."""
+    if not len(run.progress):
+        return None
+    return float(np.mean(running_last_k_mean(run.progress["return"].to_numpy())))
 
 
 def scores_markdown(df: pd.DataFrame, section: str) -> str:
@@ -41,14 +50,14 @@ def scores_markdown(df: pd.DataFrame, section: str) -> str:
         return ""
     key = CELL_KEY[section]
     head = [f"| {key} | method | seeds | steps/seed | mean last-10 return | sd | median |"
-            + (" last-10 success |" if section == "mujoco" else "")]
-    head.append("|" + "---|" * (8 if section == "mujoco" else 7))
+            " mean during training |" + (" last-10 success |" if section == "mujoco" else "")]
+    head.append("|" + "---|" * (9 if section == "mujoco" else 8))
     for r in df.itertuples():
         def fmt(v: float) -> str:
             return "-" if v is None or not np.isfinite(v) else f"{v:.2f}"
 
         line = (f"| {getattr(r, key)} | {r.label} | {r.seeds} | {r.steps:,} | {fmt(r.mean)} | "
-                f"{fmt(r.sd)} | {fmt(r.median)} |")
+                f"{fmt(r.sd)} | {fmt(r.median)} | {fmt(r.during)} |")
         if section == "mujoco":
             line += f" {fmt(r.success)} |"
         head.append(line)
