@@ -155,3 +155,12 @@ def test_dqn_learns_cartpole_through_the_atari_code_path():
     trainer.run()
     returns = [r["return"] for r in trainer.rows[0]]
     assert np.mean(returns[-20:]) > 120, returns[-20:]  # random play: about 22
+
+
+def test_div_a2c_smoke_config_uses_priors_on_atari():
+    cfg = ar.atari_config("div-a2c-pro", "smoke")
+    assert cfg.prior_every == 1 and ar.atari_config("div-a2c-pro", "paper").prior_every == 100
+    trainer = a2c.A2CTrainer(cfg, lambda n: make_env("Freeway", n, 0), 0)
+    trainer.run()
+    assert len(trainer.priors) == cfg.n_priors and math.isfinite(trainer.last_distance)
+    trainer.close()

@@ -49,7 +49,11 @@ def atari_config(method: str, budget: str, steps: int | None = None,
         starts = 80_000 if total >= 1_000_000 else learning_starts_for(total)
         kw: dict[str, Any] = {} if replay_size is None else {"buffer_size": replay_size}
         return dqn.AtariDQNConfig(method=method, total_steps=total, learning_starts=starts, **kw)
-    return a2c.A2CConfig(method=method, total_steps=total)
+    updates = total // (a2c.A2CConfig.num_envs * a2c.A2CConfig.n_steps)
+    # a prior every 100 updates; short budgets freeze one every tenth of the run instead, so
+    # that Eq. (7) is active in them too
+    prior_every = 100 if updates >= 1_000 else max(1, updates // 10)
+    return a2c.A2CConfig(method=method, total_steps=total, prior_every=prior_every)
 
 
 def make_trainer(cfg: Any, game: str, seed: int, device: torch.device) -> Any:
