@@ -426,7 +426,10 @@ def print_bench(title: str, rows: list, machine: dict[str, str]) -> None:
         table.add_column(col, justify="right")
     for r in rows:
         base = single.get((r.name, r.threads))
-        ref = sb3.get((r.ref, r.threads)) if r.ref else sb3_rate.get(r.threads)
+        if r.name.startswith("stable"):
+            ref = r.total_steps_per_s
+        else:
+            ref = sb3.get((r.ref, r.threads)) if r.ref else sb3_rate.get(r.threads)
         table.add_row(r.name, str(r.threads), str(r.seeds), f"{r.lockstep_steps_per_s:,.0f}",
                       f"{r.total_steps_per_s:,.0f}",
                       f"{r.total_steps_per_s / base:.1f}" if base else "-",

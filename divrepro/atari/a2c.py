@@ -122,7 +122,7 @@ class A2CTrainer:
         self.model = ActorCritic(self.shape, self.n_actions, noisy=cfg.method == "noisy-a2c").to(
             self.device)
         self.opt = torch.optim.RMSprop(self.model.parameters(), lr=cfg.lr, alpha=cfg.rms_alpha,
-                                       eps=cfg.rms_eps)
+                                       eps=cfg.rms_eps, foreach=True)
         self.icm = ICM(self.shape, self.n_actions).to(self.device) if cfg.method == (
             "curiosity-a2c") else None
         self.icm_opt = torch.optim.Adam(self.icm.parameters(), lr=cfg.icm_lr) if self.icm else None
@@ -146,17 +146,22 @@ class A2CTrainer:
     def _t(self, x: np.ndarray) -> torch.Tensor:
         return torch.as_tensor(x, device=self.device)
 
-    def rollout(self, started: float) -> dict[str, np.ndarray]:
+    def rollout(self, started: float) -> dict[str, Any]:
         cfg, n = self.cfg, self.cfg.num_envs
         obs = np.zeros((cfg.n_steps + 1, n, *self.shape), dtype=self.obs.dtype)
         acts = np.zeros((cfg.n_steps, n), dtype=np.int64)
         rews = np.zeros((cfg.n_steps, n), dtype=np.float32)
         dones = np.zeros((cfg.n_steps, n), dtype=np.float32)
         firsts = np.zeros((cfg.n_steps, n), dtype=bool)  # obs[t + 1] starts a new episode
+        # the acting forward pass keeps its graph: the update's loss reuses it (the parameters
+        # do not change during a rollout), which saves a second forward pass over the batch
+        logits_t, values_t = [], []
         for t in range(cfg.n_steps):
             obs[t] = self.obs
+            logits, values = self.model(self._t(self.obs))
+            logits_t.append(logits)
+            values_t.append(values)
             with torch.no_grad():
-                logits, _ = self.model(self._t(self.obs))
                 a = torch.multinomial(F.softmax(logits, -1).cpu(), 1, generator=self.gen)
             acts[t] = a.squeeze(1).numpy()
             next_obs, reward, term, trunc, info = self.env.step(acts[t])
@@ -170,9 +175,10 @@ class A2CTrainer:
             for _k, ret, length in ended:
                 self._log(ret, length, time.perf_counter() - started)
         obs[-1] = self.obs
-        return {"obs": obs, "actions": acts, "rewards": rews, "dones": dones, "firsts": firsts}
+        return {"obs": obs, "actions": acts, "rewards": rews, "dones": dones, "firsts": firsts,
+                "logits": torch.cat(logits_t), "values": torch.cat(values_t)}
 
-    def update(self, ro: dict[str, np.ndarray]) -> None:
+    def update(self, ro: dict[str, Any]) -> None:
         cfg = self.cfg
         T, n = ro["actions"].shape
         obs = self._t(ro["obs"][:-1].reshape(T * n, *self.shape))
@@ -190,7 +196,7 @@ class A2CTrainer:
         with torch.no_grad():
             _, last_v = self.model(self._t(ro["obs"][-1]))
         returns = nstep_returns(rewards, ro["dones"], last_v.cpu().numpy(), cfg.gamma)
-        logits, values = self.model(obs)
+        logits, values = ro["logits"], ro["values"]  # pi(s_t), V(s_t) of the rollout, (T n, .)
         loss = a2c_loss(logits, values, actions, self._t(returns.reshape(-1)), cfg.ent_coef,
                         cfg.vf_coef)
         if cfg.diversity is not None and self.priors:
