@@ -146,14 +146,20 @@ def mujoco_curves(runs: list[Run], out_dir: Path, points: int = 100) -> list[Pat
     if not groups:
         return []
     tasks = sorted(groups)
-    fig, axes = plt.subplots(1, len(tasks), figsize=(4.5 * len(tasks), 3.4), squeeze=False)
-    for ax, task in zip(axes[0], tasks):
+    cols = min(4, len(tasks))
+    rows = -(-len(tasks) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.5 * cols, 3.4 * rows), squeeze=False)
+    for ax in axes.flat[len(tasks):]:
+        ax.axis("off")
+    for ax, task in zip(axes.flat, tasks):
         _median_iqr_panel(ax, groups[task], DDPG_COLORS, points=points)
-        ax.set_title(task, fontsize=10)
+        budget = max(int(r.result.get("steps", 0)) for rs in groups[task].values() for r in rs)
+        ax.set_title(f"{task} ({budget:,} steps per seed)", fontsize=10)
         ax.set_xlabel("env steps")
         ax.set_ylabel("last-10-episode return")
         ax.legend(fontsize=7)
-    fig.suptitle("MuJoCo: median and IQR over seeds", fontsize=10)
+    fig.suptitle("MuJoCo (Fig. 5 tasks): median and IQR over seeds; each panel's budget in its "
+                 "title", fontsize=10)
     fig.tight_layout()
     path = out_dir / "mujoco_curves.png"
     fig.savefig(path, dpi=110)

@@ -26,7 +26,9 @@ def final_scores(runs: list[Run], section: str) -> pd.DataFrame:
                      "episodes": int(run.result.get("episodes", 0)),
                      "last10": run.result.get("last10_return"),
                      "during": _mean_during_training(run),
-                     "success": run.result.get("last10_success")})
+                     # "any reward in the episode" only means success on the sparse tasks
+                     "success": (run.result.get("last10_success")
+                                 if str(run.spec["env"][key]).startswith("Sparse") else None)})
     if not rows:
         return pd.DataFrame()
     df = pd.DataFrame(rows)
