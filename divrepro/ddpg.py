@@ -9,7 +9,6 @@ One learner for E seeds at once (E = 1 is the single-seed path), as dqn.py. Meth
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -21,6 +20,7 @@ import numpy as np
 import torch
 
 from divrepro import rng
+from divrepro.config import MethodConfig
 from divrepro.diversity import (
     action_mse,
     clip_distance,
@@ -35,8 +35,11 @@ METHODS = ("ddpg-ou", "ddpg-param", "ddpg-div-linear", "ddpg-div-dis")
 
 
 @dataclass(frozen=True)
-class DDPGConfig:
+class DDPGConfig(MethodConfig):
     """Defaults are OpenAI Baselines' DDPG (FACTS.md) unless REPRODUCE.md says otherwise."""
+
+    methods = METHODS
+    diversity_rules = {"ddpg-div-dis": "distance", "ddpg-div-linear": "linear"}
 
     method: str = "ddpg-ou"
     total_steps: int = 100_000
@@ -61,18 +64,6 @@ class DDPGConfig:
     clip_c: float = 0.5
     alpha_decay_fraction: float = 1.0
 
-    def __post_init__(self) -> None:
-        if self.method not in METHODS:
-            raise ValueError(f"unknown method {self.method!r}; choose from {', '.join(METHODS)}")
-
-    @property
-    def diversity(self) -> str | None:
-        return {"ddpg-div-dis": "distance", "ddpg-div-linear": "linear"}.get(self.method)
-
-    def to_dict(self) -> dict[str, Any]:
-        d = dataclasses.asdict(self)
-        d["hidden"] = list(self.hidden)
-        return d
 
 
 def ou_step(x: np.ndarray, theta: float, sigma: float, dt: float, normal: np.ndarray) -> np.ndarray:

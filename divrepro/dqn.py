@@ -12,7 +12,6 @@ Methods (``DQNConfig.method``):
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -22,6 +21,7 @@ import numpy as np
 import torch
 
 from divrepro import rng
+from divrepro.config import MethodConfig
 from divrepro.diversity import (
     clip_distance,
     diversity_loss,
@@ -37,8 +37,11 @@ METHODS = ("dqn", "noisy-dqn", "div-dqn", "div-dqn-linear")
 
 
 @dataclass(frozen=True)
-class DQNConfig:
+class DQNConfig(MethodConfig):
     """Hyper-parameters; defaults are OpenAI Baselines' deepq defaults unless REPRODUCE.md says."""
+
+    methods = METHODS
+    diversity_rules = {"div-dqn": "distance", "div-dqn-linear": "linear"}
 
     method: str = "dqn"
     total_steps: int = 100_000
@@ -61,22 +64,10 @@ class DQNConfig:
     clip_c: float = 1e-3
     alpha_decay_fraction: float = 1.0
 
-    def __post_init__(self) -> None:
-        if self.method not in METHODS:
-            raise ValueError(f"unknown method {self.method!r}; choose from {', '.join(METHODS)}")
-
     @property
     def noisy(self) -> bool:
         return self.method == "noisy-dqn"
 
-    @property
-    def diversity(self) -> str | None:
-        return {"div-dqn": "distance", "div-dqn-linear": "linear"}.get(self.method)
-
-    def to_dict(self) -> dict[str, Any]:
-        d = dataclasses.asdict(self)
-        d["hidden"] = list(self.hidden)
-        return d
 
 
 class VecEnv(Protocol):

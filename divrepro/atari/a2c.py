@@ -13,7 +13,6 @@
 from __future__ import annotations
 
 import copy
-import dataclasses
 import time
 from collections import deque
 from collections.abc import Callable
@@ -28,6 +27,7 @@ from torch.nn import functional as F
 from divrepro.atari.envs import FRAME_SKIP, EpisodeTracker, as_batch, obs_shape
 from divrepro.atari.icm import ICM
 from divrepro.atari.nets import ActorCritic, reset_noise
+from divrepro.config import MethodConfig
 from divrepro.diversity import (
     categorical_kl,
     clip_distance,
@@ -39,8 +39,11 @@ METHODS = ("a2c", "noisy-a2c", "curiosity-a2c", "div-a2c-pro", "div-a2c-rea")
 
 
 @dataclass(frozen=True)
-class A2CConfig:
+class A2CConfig(MethodConfig):
     """Baselines' A2C defaults (FACTS.md) unless REPRODUCE.md says otherwise."""
+
+    methods = METHODS
+    diversity_rules = {"div-a2c-pro": "proactive", "div-a2c-rea": "reactive"}
 
     method: str = "a2c"
     total_steps: int = 10_000_000  # agent steps summed over the envs (x4 frames)
@@ -65,16 +68,6 @@ class A2CConfig:
     clip_rewards: bool = True
     life_loss_terminal: bool = True
 
-    def __post_init__(self) -> None:
-        if self.method not in METHODS:
-            raise ValueError(f"unknown method {self.method!r}; choose from {', '.join(METHODS)}")
-
-    @property
-    def diversity(self) -> str | None:
-        return {"div-a2c-pro": "proactive", "div-a2c-rea": "reactive"}.get(self.method)
-
-    def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
 
 
 def nstep_returns(rewards: np.ndarray, dones: np.ndarray, last_value: np.ndarray,

@@ -10,7 +10,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -25,6 +24,7 @@ from divrepro.atari.envs import FRAME_SKIP, EpisodeTracker, as_batch, obs_shape
 from divrepro.atari.icm import ICM
 from divrepro.atari.nets import QNetwork, reset_noise
 from divrepro.atari.replay import FrameReplay
+from divrepro.config import MethodConfig
 from divrepro.diversity import clip_distance, diversity_loss, linear_schedule, scheduled_alpha
 from divrepro.diversity import softmax_policy_kl as eq5_distance
 
@@ -32,8 +32,11 @@ METHODS = ("dqn", "noisy-dqn", "curiosity-dqn", "div-dqn-linear", "div-dqn-dis")
 
 
 @dataclass(frozen=True)
-class AtariDQNConfig:
+class AtariDQNConfig(MethodConfig):
     """Nature DQN / CleanRL dqn_atari defaults unless REPRODUCE.md says otherwise."""
+
+    methods = METHODS
+    diversity_rules = {"div-dqn-dis": "distance", "div-dqn-linear": "linear"}
 
     method: str = "dqn"
     total_steps: int = 10_000_000  # agent steps (x4 frames)
@@ -56,16 +59,6 @@ class AtariDQNConfig:
     clip_rewards: bool = True
     life_loss_terminal: bool = True
 
-    def __post_init__(self) -> None:
-        if self.method not in METHODS:
-            raise ValueError(f"unknown method {self.method!r}; choose from {', '.join(METHODS)}")
-
-    @property
-    def diversity(self) -> str | None:
-        return {"div-dqn-dis": "distance", "div-dqn-linear": "linear"}.get(self.method)
-
-    def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
 
 
 def td_loss(q_taken: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
