@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated
 
@@ -12,10 +13,20 @@ from rich.table import Table
 
 from divrepro import __version__
 from divrepro.cli_bench import bench_app
-from divrepro.cli_common import console, gridworld_selection, make_progress, resolve_seeds
+from divrepro.cli_common import (
+    check_budget,
+    check_steps,
+    choose,
+    console,
+    gridworld_selection,
+    make_progress,
+    resolve_seeds,
+    train_cells,
+)
 from divrepro.cli_sweep import sweep_app
 from divrepro.device import resolve_device
 from divrepro.errors import Interrupted, UserError
+from divrepro.runs import SeedOutcome
 
 app = typer.Typer(
     help="Reproduce Hong et al. (NeurIPS 2018), Diversity-Driven Exploration for Deep RL.",
@@ -139,45 +150,28 @@ def mujoco(
     from divrepro.ddpg import METHODS
     from divrepro.runs import check_writable
 
-    tasks = task or ["SparseHalfCheetah", "SparseReacher"]
-    for t in tasks:
-        if t not in mj.TASKS:
-            raise UserError(f"unknown --task {t!r}; choose from {', '.join(mj.TASKS)}")
-    methods = method or list(METHODS)
-    for m in methods:
-        if m not in METHODS:
-            raise UserError(f"unknown --method {m!r}; choose from {', '.join(METHODS)}")
-    if budget not in ("smoke", "paper"):
-        raise UserError(f"unknown --budget {budget!r}; choose smoke or paper")
-    if steps is not None and steps < 1:
-        raise UserError(f"--steps must be at least 1, got {steps}")
+    tasks = choose("--task", task, mj.TASKS, ["SparseHalfCheetah", "SparseReacher"])
+    methods = choose("--method", method, METHODS, list(METHODS))
+    check_budget(budget)
+    check_steps(steps)
     seed_list = resolve_seeds(seeds, seed, 3)
     resolve_device(device)
     check_writable(runs_dir)
     table = Table(title="Average return over the last ten episodes")
     for col in ("task", "method", "seeds", "mean last-10 return"):
         table.add_column(col)
-    with make_progress() as progress:
-        for t in tasks:
-            for m in methods:
-                per_seed = steps if steps is not None else mj.mujoco_steps(budget, t)
-                bar = progress.add_task(f"{t} {m}", total=per_seed * len(seed_list))
-                try:
-                    out = mj.run_cell(
-                        runs_dir, t, m, seed_list, budget, steps,
-                        on_steps=lambda k, bar=bar: progress.advance(bar, k),
-                        checkpoint_every=checkpoint_every, device=device,
-                        log=lambda msg: progress.console.print(f"divrepro: {msg}"))
-                except KeyboardInterrupt as err:
-                    raise Interrupted(f"{t} {m}: {err or 'stopped'}; "
-                                      "run the same command again to resume") from None
-                progress.update(bar, completed=per_seed * len(seed_list))
-                vals = [o.last10 for o in out if o.last10 is not None]
-                skipped = [o.seed for o in out if o.status == "skipped"]
-                if skipped:
-                    progress.console.print(f"{t} {m}: seeds {skipped} already finished, skipped")
-                mean = f"{sum(vals) / len(vals):.2f}" if vals else "-"
-                table.add_row(t, m, str(len(vals)), mean)
+
+    def train(t: str, m: str, on_steps: Callable[[int], None],
+              log: Callable[[str], None]) -> list[SeedOutcome]:
+        return mj.run_cell(runs_dir, t, m, seed_list, budget, steps, on_steps=on_steps,
+                           checkpoint_every=checkpoint_every, device=device, log=log)
+
+    cells = [(t, m) for t in tasks for m in methods]
+    per_seed = (lambda t: steps) if steps is not None else (lambda t: mj.mujoco_steps(budget, t))
+    for t, m, out in train_cells(cells, len(seed_list), per_seed, train):
+        vals = [o.last10 for o in out if o.last10 is not None]
+        mean = f"{sum(vals) / len(vals):.2f}" if vals else "-"
+        table.add_row(t, m, str(len(vals)), mean)
     Console().print(table)
 
 
@@ -240,18 +234,10 @@ def atari(
     from divrepro.atari.envs import GAMES
     from divrepro.runs import check_writable
 
-    games = game or ["Freeway"]
-    for g in games:
-        if g not in GAMES:
-            raise UserError(f"unknown --game {g!r}; choose from {', '.join(GAMES)}")
-    methods = method or ["div-dqn-dis"]
-    for m in methods:
-        if m not in ar.METHODS:
-            raise UserError(f"unknown --method {m!r}; choose from {', '.join(ar.METHODS)}")
-    if budget not in ("smoke", "paper"):
-        raise UserError(f"unknown --budget {budget!r}; choose smoke or paper")
-    if steps is not None and steps < 1:
-        raise UserError(f"--steps must be at least 1, got {steps}")
+    games = choose("--game", game, GAMES, ["Freeway"])
+    methods = choose("--method", method, ar.METHODS, ["div-dqn-dis"])
+    check_budget(budget)
+    check_steps(steps)
     if replay_size is not None and replay_size < 1_000:
         raise UserError(f"--replay-size must be at least 1000, got {replay_size}")
     if checkpoint_every < 1:
@@ -262,28 +248,19 @@ def atari(
     table = Table(title="Average (unclipped) return over the last ten training episodes")
     for col in ("game", "method", "seeds", "mean last-10 return"):
         table.add_column(col)
-    with make_progress() as progress:
-        for g in games:
-            for m in methods:
-                per_seed = steps if steps is not None else ar.atari_steps(budget)
-                bar = progress.add_task(f"{g} {m}", total=per_seed * len(seed_list))
-                try:
-                    out = ar.run_cell(
-                        runs_dir, g, m, seed_list, budget, steps,
-                        on_steps=lambda k, bar=bar: progress.advance(bar, k),
-                        checkpoint_every=checkpoint_every, device=device,
-                        replay_size=replay_size,
-                        log=lambda msg: progress.console.print(f"divrepro: {msg}"))
-                except KeyboardInterrupt as err:
-                    raise Interrupted(f"{g} {m}: {err or 'stopped'}; "
-                                      "run the same command again to resume") from None
-                progress.update(bar, completed=per_seed * len(seed_list))
-                vals = [o.last10 for o in out if o.last10 is not None]
-                skipped = [o.seed for o in out if o.status == "skipped"]
-                if skipped:
-                    progress.console.print(f"{g} {m}: seeds {skipped} already finished, skipped")
-                mean = f"{sum(vals) / len(vals):.1f}" if vals else "- (no episode ended)"
-                table.add_row(g, m, str(len(out)), mean)
+
+    def train(g: str, m: str, on_steps: Callable[[int], None],
+              log: Callable[[str], None]) -> list[SeedOutcome]:
+        return ar.run_cell(runs_dir, g, m, seed_list, budget, steps, on_steps=on_steps,
+                           checkpoint_every=checkpoint_every, device=device,
+                           replay_size=replay_size, log=log)
+
+    per_seed = steps if steps is not None else ar.atari_steps(budget)
+    cells = [(g, m) for g in games for m in methods]
+    for g, m, out in train_cells(cells, len(seed_list), lambda g: per_seed, train):
+        vals = [o.last10 for o in out if o.last10 is not None]
+        mean = f"{sum(vals) / len(vals):.1f}" if vals else "- (no episode ended)"
+        table.add_row(g, m, str(len(out)), mean)
     Console().print(table)
 
 

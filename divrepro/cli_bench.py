@@ -8,7 +8,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from divrepro.cli_common import console
+from divrepro.cli_common import choose, console
 from divrepro.device import resolve_device
 from divrepro.errors import UserError
 
@@ -35,10 +35,7 @@ def bench_gridworld(
     from divrepro.dqn import METHODS
     from divrepro.presets import GRIDWORLD_METHODS
 
-    methods = method or list(GRIDWORLD_METHODS)
-    for m in methods:
-        if m not in METHODS:
-            raise UserError(f"unknown --method {m!r}; choose from {', '.join(METHODS)}")
+    methods = choose("--method", method, METHODS, list(GRIDWORLD_METHODS))
     counts = seeds or [1, 4, 8, 16]
     if min(counts) < 1 or size < 2 or steps < 1 or warmup < 32:
         raise UserError("--seeds and --steps must be positive, --size >= 2, --warmup >= 32")
@@ -88,10 +85,7 @@ def bench_mujoco(
     from divrepro.bench_mujoco import run_mujoco_bench
     from divrepro.ddpg import METHODS
 
-    methods = method or list(METHODS)
-    for m in methods:
-        if m not in METHODS:
-            raise UserError(f"unknown --method {m!r}; choose from {', '.join(METHODS)}")
+    methods = choose("--method", method, METHODS, list(METHODS))
     counts = seeds or [1, 3]
     if min(counts) < 1 or steps < 1 or warmup < 64 or threads < 1:
         raise UserError("--seeds, --steps and --threads must be positive, --warmup >= 64")
@@ -118,10 +112,7 @@ def bench_atari(
     from divrepro.atari.run import METHODS
     from divrepro.bench_atari import run_atari_bench
 
-    methods = method or ["dqn", "div-dqn-dis", "a2c", "div-a2c-pro"]
-    for m in methods:
-        if m not in METHODS:
-            raise UserError(f"unknown --method {m!r}; choose from {', '.join(METHODS)}")
+    methods = choose("--method", method, METHODS, ["dqn", "div-dqn-dis", "a2c", "div-a2c-pro"])
     if steps < 80 or warmup < 64 or threads < 1:
         raise UserError("--steps must be >= 80, --warmup >= 64, --threads >= 1")
     dev = str(resolve_device(device))

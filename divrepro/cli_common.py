@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 from rich.console import Console
@@ -17,7 +18,8 @@ from rich.progress import (
 )
 from rich.text import Text
 
-from divrepro.errors import UserError
+from divrepro.errors import Interrupted, UserError
+from divrepro.runs import SeedOutcome
 
 console = Console(stderr=True)
 
@@ -41,6 +43,56 @@ def make_progress() -> Progress:
         console=console,
         disable=not console.is_terminal,
     )
+
+
+def choose(flag: str, given: list[str] | None, allowed: Iterable[str],
+           default: list[str]) -> list[str]:
+    """A repeatable option's values (``default`` if none given), each one of ``allowed``."""
+    allowed = list(allowed)
+    values = given or default
+    for v in values:
+        if v not in allowed:
+            raise UserError(f"unknown {flag} {v!r}; choose from {', '.join(allowed)}")
+    return values
+
+
+def check_budget(budget: str) -> None:
+    if budget not in ("smoke", "paper"):
+        raise UserError(f"unknown --budget {budget!r}; choose smoke or paper")
+
+
+def check_steps(steps: int | None) -> None:
+    if steps is not None and steps < 1:
+        raise UserError(f"--steps must be at least 1, got {steps}")
+
+
+Train = Callable[[str, str, Callable[[int], None], Callable[[str], None]], list[SeedOutcome]]
+
+
+def train_cells(cells: list[tuple[str, str]], n_seeds: int, per_seed: Callable[[str], int],
+                train: Train) -> list[tuple[str, str, list[SeedOutcome]]]:
+    """Train (cell, method) pairs one after another under one progress display.
+
+    ``train(cell, method, on_steps, log)`` runs one cell; Ctrl-C becomes a one-line
+    "interrupted" exit (the cell has checkpointed); seeds already finished are reported.
+    """
+    results = []
+    with make_progress() as progress:
+        for cell, m in cells:
+            total = per_seed(cell) * n_seeds
+            bar = progress.add_task(f"{cell} {m}", total=total)
+            try:
+                out = train(cell, m, lambda k, bar=bar: progress.advance(bar, k),
+                            lambda msg: progress.console.print(f"divrepro: {msg}"))
+            except KeyboardInterrupt as err:
+                raise Interrupted(f"{cell} {m}: {err or 'stopped'}; "
+                                  "run the same command again to resume") from None
+            progress.update(bar, completed=total)
+            skipped = [o.seed for o in out if o.status == "skipped"]
+            if skipped:
+                progress.console.print(f"{cell} {m}: seeds {skipped} already finished, skipped")
+            results.append((cell, m, out))
+    return results
 
 
 def resolve_seeds(seeds: int | None, seed: list[int] | None, default: int) -> list[int]:
@@ -83,10 +135,7 @@ def gridworld_selection(
     if reward != "both" and reward not in REWARD_SETTINGS:
         raise UserError(f"unknown --reward {reward!r}; choose sparse, deceptive or both")
     rewards = list(REWARD_SETTINGS) if reward == "both" else [reward]
-    methods = method or list(GRIDWORLD_METHODS)
-    for m in methods:
-        if m not in METHODS:
-            raise UserError(f"unknown --method {m!r}; choose from {', '.join(METHODS)}")
+    methods = choose("--method", method, METHODS, list(GRIDWORLD_METHODS))
     if budget not in BUDGETS:
         raise UserError(f"unknown --budget {budget!r}; choose from {', '.join(BUDGETS)}")
     if steps is not None and steps < 1:

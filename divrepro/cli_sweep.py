@@ -7,7 +7,15 @@ from typing import Annotated
 
 import typer
 
-from divrepro.cli_common import console, gridworld_selection, make_progress, resolve_seeds
+from divrepro.cli_common import (
+    check_budget,
+    check_steps,
+    choose,
+    console,
+    gridworld_selection,
+    make_progress,
+    resolve_seeds,
+)
 from divrepro.device import resolve_device
 from divrepro.errors import UserError
 
@@ -76,19 +84,11 @@ def sweep_mujoco(
     from divrepro.runs import check_writable
     from divrepro.sweep import mujoco_tasks
 
-    tasks = task or ["SparseHalfCheetah", "SparseReacher"]
-    for t in tasks:
-        if t not in mj.TASKS:
-            raise UserError(f"unknown --task {t!r}; choose from {', '.join(mj.TASKS)}")
-    methods = method or list(METHODS)
-    for m in methods:
-        if m not in METHODS:
-            raise UserError(f"unknown --method {m!r}; choose from {', '.join(METHODS)}")
-    if budget not in ("smoke", "paper"):
-        raise UserError(f"unknown --budget {budget!r}; choose smoke or paper")
+    tasks = choose("--task", task, mj.TASKS, ["SparseHalfCheetah", "SparseReacher"])
+    methods = choose("--method", method, METHODS, list(METHODS))
+    check_budget(budget)
     check_sweep_args(launcher, workers, checkpoint_every)
-    if steps is not None and steps < 1:
-        raise UserError(f"--steps must be at least 1, got {steps}")
+    check_steps(steps)
     seed_list = resolve_seeds(seeds, seed, 3)
     resolve_device(device)
     check_writable(runs_dir)
