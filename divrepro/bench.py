@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import torch
@@ -50,11 +51,31 @@ def time_divrepro(
     return BenchRow(f"divrepro {method}", n_seeds, steps / elapsed, threads)
 
 
+def sb3_rate(model: Any, total: int, warmup: int) -> float:
+    """Train a Stable-Baselines3 model for ``total`` steps; its steps/s after ``warmup``."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class Clock(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.start: float | None = None
+            self.at = 0
+
+        def _on_step(self) -> bool:
+            if self.start is None and self.num_timesteps >= warmup:
+                self.start, self.at = time.perf_counter(), self.num_timesteps
+            return True
+
+    clock = Clock()
+    model.learn(total, callback=clock)
+    assert clock.start is not None
+    return (model.num_timesteps - clock.at) / (time.perf_counter() - clock.start)
+
+
 def time_sb3_dqn(size: int, steps: int, warmup: int, threads: int = 1) -> BenchRow | None:
     """Stable-Baselines3's DQN on the same grid, network, batch and update ratio (if installed)."""
     try:
         from stable_baselines3 import DQN
-        from stable_baselines3.common.callbacks import BaseCallback
     except ImportError:
         return None
     import gymnasium as gym
@@ -69,25 +90,12 @@ def time_sb3_dqn(size: int, steps: int, warmup: int, threads: int = 1) -> BenchR
         def observation(self, obs: np.ndarray) -> np.ndarray:
             return encode_coordinates(size)(obs)
 
-    class Clock(BaseCallback):
-        def __init__(self) -> None:
-            super().__init__()
-            self.start: float | None = None
-
-        def _on_step(self) -> bool:
-            if self.num_timesteps == warmup:
-                self.start = time.perf_counter()
-            return True
-
     torch.set_num_threads(threads)
     env = gym.wrappers.TimeLimit(Scaled(GridworldEnv(size, "sparse")), 4 * size)
     model = DQN("MlpPolicy", env, learning_rate=5e-4, buffer_size=50_000, batch_size=32,
                 learning_starts=warmup, train_freq=1, gradient_steps=1, target_update_interval=500,
                 policy_kwargs={"net_arch": [64, 64]}, device="cpu", seed=0, verbose=0)
-    clock = Clock()
-    model.learn(warmup + steps, callback=clock)
-    assert clock.start is not None
-    return BenchRow("stable-baselines3 DQN", 1, steps / (time.perf_counter() - clock.start),
+    return BenchRow("stable-baselines3 DQN", 1, sb3_rate(model, warmup + steps, warmup),
                     threads)
 
 

@@ -17,7 +17,7 @@ import torch
 
 from divrepro.atari import a2c, dqn
 from divrepro.atari.envs import make_env
-from divrepro.bench import BenchRow
+from divrepro.bench import BenchRow, sb3_rate
 
 GAME = "Freeway"
 
@@ -48,7 +48,6 @@ def time_divrepro(method: str, steps: int, warmup: int, device: str, threads: in
 def time_sb3(algo: str, steps: int, warmup: int, threads: int) -> BenchRow | None:
     try:
         from stable_baselines3 import A2C, DQN
-        from stable_baselines3.common.callbacks import BaseCallback
         from stable_baselines3.common.env_util import make_atari_env
         from stable_baselines3.common.vec_env import VecFrameStack
     except ImportError:
@@ -57,17 +56,6 @@ def time_sb3(algo: str, steps: int, warmup: int, threads: int) -> BenchRow | Non
     import gymnasium as gym
 
     gym.register_envs(ale_py)
-
-    class Clock(BaseCallback):
-        def __init__(self) -> None:
-            super().__init__()
-            self.start: float | None = None
-            self.at = 0
-
-        def _on_step(self) -> bool:
-            if self.start is None and self.num_timesteps >= warmup:
-                self.start, self.at = time.perf_counter(), self.num_timesteps
-            return True
 
     torch.set_num_threads(threads)
     n_envs = 1 if algo == "dqn" else 16
@@ -79,10 +67,7 @@ def time_sb3(algo: str, steps: int, warmup: int, threads: int) -> BenchRow | Non
                          device="cpu", seed=0, verbose=0)
     else:
         model = A2C("CnnPolicy", env, n_steps=5, device="cpu", seed=0, verbose=0)
-    clock = Clock()
-    model.learn(warmup + steps, callback=clock)
-    assert clock.start is not None
-    rate = (model.num_timesteps - clock.at) / (time.perf_counter() - clock.start)
+    rate = sb3_rate(model, warmup + steps, warmup)
     return BenchRow(f"stable-baselines3 {algo.upper()}", 1, rate, threads)
 
 

@@ -13,7 +13,7 @@ import time
 import gymnasium as gym
 import torch
 
-from divrepro.bench import BenchRow
+from divrepro.bench import BenchRow, sb3_rate
 from divrepro.ddpg import DDPGConfig, DDPGTrainer
 
 ENV_ID = "HalfCheetah-v5"
@@ -37,20 +37,9 @@ def time_sb3_ddpg(steps: int, warmup: int, threads: int = 1) -> BenchRow | None:
     try:
         import numpy as np
         from stable_baselines3 import DDPG
-        from stable_baselines3.common.callbacks import BaseCallback
         from stable_baselines3.common.noise import OrnsteinUhlenbeckActionNoise
     except ImportError:
         return None
-
-    class Clock(BaseCallback):
-        def __init__(self) -> None:
-            super().__init__()
-            self.start: float | None = None
-
-        def _on_step(self) -> bool:
-            if self.num_timesteps == warmup:
-                self.start = time.perf_counter()
-            return True
 
     torch.set_num_threads(threads)
     env = gym.make(ENV_ID)
@@ -62,10 +51,7 @@ def time_sb3_ddpg(steps: int, warmup: int, threads: int = 1) -> BenchRow | None:
                  action_noise=OrnsteinUhlenbeckActionNoise(np.zeros(act_dim),
                                                            cfg.ou_sigma * np.ones(act_dim)),
                  policy_kwargs={"net_arch": list(cfg.hidden)}, device="cpu", seed=0, verbose=0)
-    clock = Clock()
-    model.learn(warmup + steps, callback=clock)
-    assert clock.start is not None
-    return BenchRow("stable-baselines3 DDPG", 1, steps / (time.perf_counter() - clock.start),
+    return BenchRow("stable-baselines3 DDPG", 1, sb3_rate(model, warmup + steps, warmup),
                     threads)
 
 
