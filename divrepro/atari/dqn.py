@@ -95,6 +95,7 @@ class AtariDQNTrainer:
         self.replay = FrameReplay(min(cfg.buffer_size, cfg.total_steps), frame, self.shape[0],
                                   self.n_actions, dtype)
         self.rng = np.random.default_rng([seed, 1])
+        self.no_prior = np.zeros(self.n_actions, dtype=np.float32)
         self.gen = torch.Generator().manual_seed(seed + 7)
         self.alpha = cfg.alpha_init if cfg.diversity else 0.0
         self.last_distance = float("nan")
@@ -160,12 +161,13 @@ class AtariDQNTrainer:
         for step in range(self.step, end):
             self.replay.add_state(self.obs[0], self.first)
             eps = self.epsilon(step)
-            with torch.no_grad():
-                q = self.q(torch.as_tensor(self.obs, device=self.device))[0].cpu().numpy()
-            if self.rng.random() < eps:
-                action = int(self.rng.integers(self.n_actions))
+            explore = self.rng.random() < eps
+            if explore and cfg.diversity is None:
+                q = self.no_prior  # only Div-DQN reads Q' back: no forward pass on random steps
             else:
-                action = int(q.argmax())
+                with torch.no_grad():
+                    q = self.q(torch.as_tensor(self.obs, device=self.device))[0].cpu().numpy()
+            action = int(self.rng.integers(self.n_actions)) if explore else int(q.argmax())
             next_obs, reward, term, trunc, info = self.env.step(np.array([action]))
             done = np.logical_or(term, trunc)
             lost, ended = self.tracker.step(reward, done, info)
