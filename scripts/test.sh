@@ -3,7 +3,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-python -m ruff check divrepro tests benchmarks
+python -m ruff check divrepro tests
 set +e
 python -m pytest tests -p no:cacheprovider
 status=$?

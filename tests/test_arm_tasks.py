@@ -7,9 +7,11 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import divrepro.envs  # noqa: F401
-from divrepro import mujoco as mj
-from divrepro.ddpg import METHODS, DDPGConfig, DDPGTrainer, env_state, load_env_state
+from divrepro.algos.ddpg import METHODS, DDPGConfig
+from divrepro.algos.ddpg_trainer import DDPGTrainer
 from divrepro.envs.arm_tasks import BALL_RADIUS, FLOOR_Z
+from divrepro.envs.state import env_state, load_env_state
+from divrepro.sections import mujoco as mj
 
 ARM_TASKS = ["divrepro/Thrower-v0", "divrepro/Striker-v0"]
 
@@ -105,7 +107,7 @@ def test_bench_mujoco_runs_and_prints_a_table():
     import subprocess
     import sys
 
-    r = subprocess.run([sys.executable, "-m", "divrepro.cli", "bench", "mujoco", "--steps", "50",
+    r = subprocess.run([sys.executable, "-m", "divrepro.cli.app", "bench", "mujoco", "--steps", "50",
                         "--warmup", "64", "--seeds", "1", "--method", "ddpg-ou", "--no-sb3"],
                        capture_output=True, text=True, timeout=300, env={
                            **__import__("os").environ, "COLUMNS": "200"})

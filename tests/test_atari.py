@@ -8,12 +8,12 @@ import pandas as pd
 import pytest
 import torch
 
-from divrepro.atari import a2c, dqn
-from divrepro.atari import run as ar
-from divrepro.atari.envs import EpisodeTracker, make_env
-from divrepro.atari.icm import ICM, forward_loss, icm_loss, intrinsic_reward, inverse_loss
-from divrepro.atari.nets import NoisyLinear
-from divrepro.atari.replay import FrameReplay
+from divrepro.algos import a2c, dqn_collectors
+from divrepro.algos.cnn import NoisyLinear
+from divrepro.algos.icm import ICM, forward_loss, icm_loss, intrinsic_reward, inverse_loss
+from divrepro.core.frame_replay import FrameReplay
+from divrepro.envs.atari import EpisodeTracker, make_env
+from divrepro.sections import atari as ar
 
 
 def test_icm_losses_and_intrinsic_reward_by_hand():
@@ -149,9 +149,9 @@ def test_div_a2c_freezes_priors_and_weights_them_by_eq9():
 
 
 def test_dqn_learns_cartpole_through_the_atari_code_path():
-    cfg = dqn.AtariDQNConfig(method="dqn", total_steps=20_000, learning_starts=1_000, lr=1e-3,
+    cfg = ar.atari_dqn_config(method="dqn", total_steps=20_000, learning_starts=1_000, lr=1e-3,
                              train_freq=1, target_update=500, buffer_size=20_000, eps_final=0.02)
-    trainer = dqn.AtariDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
+    trainer = dqn_collectors.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
     trainer.run()
     returns = [r["return"] for r in trainer.rows[0]]
     assert np.mean(returns[-20:]) > 120, returns[-20:]  # random play: about 22

@@ -10,15 +10,15 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from divrepro import checkpoint
-from divrepro.atari import a2c, dqn
-from divrepro.atari import run as ar
-from divrepro.atari.envs import make_env
+from divrepro.algos import a2c, dqn_collectors
+from divrepro.envs.atari import make_env
 from divrepro.report.build import build_report
 from divrepro.report.load import Run
 from divrepro.report.scores import atari_aggregate, human_normalised
+from divrepro.runs import checkpoint
+from divrepro.sections import atari as ar
 
-CLI = [sys.executable, "-m", "divrepro.cli"]
+CLI = [sys.executable, "-m", "divrepro.cli.app"]
 
 
 def test_atari_cli_smoke_then_skip_and_bad_inputs(tmp_path):
@@ -78,11 +78,11 @@ def test_atari_aggregate_iqm_matches_hand_value():
 @pytest.mark.parametrize("family", ["dqn", "a2c"])
 def test_resume_continues_from_a_checkpoint(family):
     if family == "dqn":
-        cfg = dqn.AtariDQNConfig(method="div-dqn-dis", total_steps=600, learning_starts=100,
+        cfg = ar.atari_dqn_config(method="div-dqn-dis", total_steps=600, learning_starts=100,
                                  buffer_size=600)
 
         def make():
-            return dqn.AtariDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
+            return dqn_collectors.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
     else:
         cfg = a2c.A2CConfig(method="div-a2c-pro", total_steps=1_600, num_envs=4, prior_every=2)
 

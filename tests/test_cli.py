@@ -11,7 +11,7 @@ ENV = {**os.environ, "MPLBACKEND": "Agg"}
 
 
 def divrepro(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "divrepro.cli", *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "divrepro.cli.app", *args], capture_output=True,
                           text=True, cwd=cwd, env=ENV, timeout=600)
 
 

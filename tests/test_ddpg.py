@@ -9,14 +9,14 @@ import torch
 from gymnasium.utils.env_checker import check_env
 
 import divrepro.envs  # noqa: F401
-from divrepro.ddpg import (
+from divrepro.algos.ddpg import (
     METHODS,
     DDPGConfig,
     action_rms_distance,
     adapt_param_sigma,
     ou_step,
-    train_ddpg,
 )
+from divrepro.algos.ddpg_trainer import DDPGTrainer
 
 
 def test_ou_step_by_hand():
@@ -59,7 +59,7 @@ def test_sparse_cheetah_pays_past_the_threshold():
 def test_ddpg_learns_pendulum(method):
     cfg = DDPGConfig(method=method, total_steps=10_000, learning_starts=500, actor_lr=1e-3,
                      critic_lr=1e-3, tau=0.005)
-    rows = train_ddpg(cfg, lambda: gym.make("Pendulum-v1"), [0, 1])
+    rows = _train(cfg, "Pendulum-v1", [0, 1])
     final = [np.mean([r["return"] for r in seed_rows[-5:]]) for seed_rows in rows]
     # A random policy scores about -1,200; a swing-up policy better than -400.
     assert np.mean(final) > -400, final
@@ -68,7 +68,7 @@ def test_ddpg_learns_pendulum(method):
 @pytest.mark.parametrize("method", METHODS)
 def test_every_method_runs_on_sparse_reacher(method):
     cfg = DDPGConfig(method=method, total_steps=400, learning_starts=100)
-    rows = train_ddpg(cfg, lambda: gym.make("divrepro/SparseReacher-v0"), [0, 1])
+    rows = _train(cfg, "divrepro/SparseReacher-v0", [0, 1])
     assert all(len(r) == 8 for r in rows)  # 400 steps of 50-step episodes
     if cfg.diversity:
         assert rows[0][-1]["alpha"] is not None and rows[0][-1]["distance"] is not None
@@ -79,7 +79,7 @@ def test_mujoco_cli_smoke_and_report(tmp_path):
     import sys
 
     runs = tmp_path / "runs"
-    cmd = [sys.executable, "-m", "divrepro.cli", "mujoco", "--task", "SparseReacher",
+    cmd = [sys.executable, "-m", "divrepro.cli.app", "mujoco", "--task", "SparseReacher",
            "--method", "ddpg-div-dis", "--method", "ddpg-param", "--seeds", "1",
            "--budget", "smoke", "--steps", "300", "--runs-dir", str(runs)]
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
@@ -90,7 +90,14 @@ def test_mujoco_cli_smoke_and_report(tmp_path):
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "unknown --task" in r.stderr
     r = subprocess.run(cmd + ["--device", "tpu"], capture_output=True, text=True)
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--device" in r.stderr
-    r = subprocess.run([sys.executable, "-m", "divrepro.cli", "report", "--runs-dir", str(runs),
+    r = subprocess.run([sys.executable, "-m", "divrepro.cli.app", "report", "--runs-dir", str(runs),
                         "--out", str(tmp_path / "rep")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "rep" / "figures" / "mujoco_curves.png").is_file()
+
+
+def _train(cfg: DDPGConfig, env_id: str, seeds: list[int]) -> list[list[dict]]:
+    trainer = DDPGTrainer(cfg, lambda: gym.make(env_id), seeds)
+    trainer.run()
+    trainer.close()
+    return trainer.rows

@@ -1,6 +1,6 @@
 import pandas as pd
 
-from divrepro.gridworld import run_cell
+from divrepro.sections.gridworld import run_cell
 
 
 def _progress(path):

@@ -3,9 +3,10 @@
 import numpy as np
 import pytest
 
-from divrepro.dqn import DQNConfig, train_dqn
+from divrepro.algos.dqn import DQNConfig
+from divrepro.algos.dqn_collectors import VectorDQNTrainer
 from divrepro.envs.gridworld import VecGridworld
-from divrepro.gridworld import encode_coordinates
+from divrepro.sections.gridworld import encode_coordinates
 
 
 @pytest.mark.parametrize("method", ["dqn", "div-dqn"])
@@ -14,7 +15,9 @@ def test_solves_sparse_8x8(method):
     cfg = DQNConfig(method=method, total_steps=8_000, learning_starts=500, lr=1e-3,
                     target_update=100, exploration_fraction=0.3)
     env = VecGridworld(len(seeds), 8, "sparse", max_steps=32)
-    rows = train_dqn(cfg, env, seeds, encode_coordinates(8), 2, 4)
+    trainer = VectorDQNTrainer(cfg, env, seeds, encode_coordinates(8), 2, 4)
+    trainer.run()
+    rows = trainer.rows
     success = [np.mean([r["success"] for r in seed_rows[-10:]]) for seed_rows in rows]
     # A greedy policy with epsilon 0.02 reaches the goal nearly always once learned.
     assert np.mean(success) >= 0.9, success

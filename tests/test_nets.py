@@ -3,13 +3,10 @@ import pytest
 import torch
 from torch import nn
 
-from divrepro.dqn import DQNConfig, DQNLearner
-from divrepro.nets import (
-    EnsembleMLP,
-    EnsembleNoisyLinear,
-    factorised_noise,
-    seed_generators,
-)
+from divrepro.algos.dqn import DQNConfig, DQNLearner
+from divrepro.core.config import DiversityConfig
+from divrepro.core.nets import EnsembleMLP, seed_generators
+from divrepro.core.noisy import EnsembleNoisyLinear, factorised_noise
 
 
 def test_member_matches_a_plain_torch_mlp():
@@ -68,32 +65,52 @@ def _batch(e: int, b: int = 16, seed: int = 0) -> dict[str, torch.Tensor]:
     }
 
 
+def _learner(cfg: DQNConfig, seeds: list[int]) -> DQNLearner:
+    gens = seed_generators(seeds, 4)
+    return DQNLearner(cfg, len(seeds),
+                      lambda: EnsembleMLP([2, 64, 64, 4], gens, noisy=cfg.noisy), ensemble=True)
+
+
 @pytest.mark.parametrize("method", ["dqn", "noisy-dqn", "div-dqn", "div-dqn-linear"])
 def test_ensemble_update_equals_single_network_updates(method):
-    seeds = [0, 1, 2, 3]
-    cfg = DQNConfig(method=method, delta=0.0)
-    ensemble = DQNLearner(cfg, seeds, 2, 4)
-    singles = [DQNLearner(cfg, [s], 2, 4) for s in seeds]
+    """Seeds 0-3 of a batch are bit-identical to their solo runs (optim.py's min_block)."""
+    seeds = [0, 1, 2, 3, 4]
+    cfg = DQNConfig(method=method, div=DiversityConfig(delta=0.0))
+    ensemble = _learner(cfg, seeds)
+    singles = [_learner(cfg, [s]) for s in seeds]
     noise_dim = ensemble.online.noise_dim
-    for step in range(3):
+    for step in range(40):
         batch = _batch(len(seeds), seed=step)
         noise = (np.random.default_rng(step).standard_normal((len(seeds), 3, noise_dim))
                  .astype(np.float32) if cfg.noisy else None)
-        ensemble.update(batch, step, noise)
-        for k, single in enumerate(singles):
-            single.update({key: v[k : k + 1] for key, v in batch.items()}, step,
-                          None if noise is None else noise[k : k + 1])
+        for k, learner in [(None, ensemble), *enumerate(singles)]:
+            part = slice(None) if k is None else slice(k, k + 1)
+            if noise is not None:
+                learner.online.set_noise(torch.from_numpy(noise[part, 1]))
+                learner.target.set_noise(torch.from_numpy(noise[part, 2]))
+            learner.update({key: v[part] for key, v in batch.items()}, step)
     for k, single in enumerate(singles):
         for (name, p_e), p_s in zip(ensemble.online.named_parameters(),
                                     single.online.parameters()):
+            if k < 4:  # seed 4 of 5 sits in the fused kernel's scalar tail (optim.py)
+                assert torch.equal(p_e[k : k + 1], p_s), name
             torch.testing.assert_close(p_e[k : k + 1], p_s, atol=1e-5, rtol=0, msg=name)
         np.testing.assert_allclose(ensemble.alpha[k], single.alpha[0], rtol=1e-6)
-    if cfg.diversity == "distance":
-        assert not np.allclose(ensemble.alpha, cfg.alpha_init)
+
+
+@pytest.mark.parametrize("delta, factor", [(1e9, 1.01), (0.0, 0.99)])
+def test_div_dqn_alpha_follows_eq8_exactly(delta, factor):
+    """Eq. (8): alpha x1.01 while E[D] <= delta, x0.99 above it (D > 0 here), each update."""
+    cfg = DQNConfig(method="div-dqn", div=DiversityConfig(delta=delta, alpha_max=1e6))
+    learner = _learner(cfg, [0, 1])
+    for step in range(5):
+        learner.update(_batch(2, seed=step), step)
+        assert np.all(learner.last_distance > 0)
+        np.testing.assert_allclose(learner.alpha, factor ** (step + 1), rtol=1e-12)
 
 
 def test_lean_adam_matches_torch_adam():
-    from divrepro.optim import LeanAdam
+    from divrepro.core.optim import LeanAdam
 
     torch.manual_seed(0)
     a = nn.Linear(3, 2)

@@ -12,10 +12,11 @@ import pandas as pd
 import pytest
 import torch
 
-from divrepro import checkpoint
-from divrepro.dqn import DQNConfig, DQNTrainer
+from divrepro.algos.dqn import DQNConfig
+from divrepro.algos.dqn_collectors import VectorDQNTrainer as DQNTrainer
 from divrepro.envs.gridworld import VecGridworld
-from divrepro.gridworld import encode_coordinates, run_cell
+from divrepro.runs import checkpoint
+from divrepro.sections.gridworld import encode_coordinates, run_cell
 
 ENV = {**os.environ, "MPLBACKEND": "Agg"}
 
@@ -47,7 +48,7 @@ def test_split_merge_resume_is_bit_identical(method):
 
 
 def _cli(*args: str) -> list[str]:
-    return [sys.executable, "-m", "divrepro.cli", "gridworld", "--size", "10", "--reward",
+    return [sys.executable, "-m", "divrepro.cli.app", "gridworld", "--size", "10", "--reward",
             "deceptive", "--method", "div-dqn", "--seeds", "2", "--steps", "6000",
             "--checkpoint-every", "400", *args]
 
@@ -173,7 +174,8 @@ def test_ddpg_resume_is_bit_identical(method):
     import gymnasium as gym
 
     import divrepro.envs  # noqa: F401
-    from divrepro.ddpg import DDPGConfig, DDPGTrainer
+    from divrepro.algos.ddpg import DDPGConfig
+    from divrepro.algos.ddpg_trainer import DDPGTrainer
 
     cfg = DDPGConfig(method=method, total_steps=500, learning_starts=100)
 

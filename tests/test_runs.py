@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from divrepro import runs
-from divrepro.errors import UserError
-from divrepro.gridworld import run_cell
+from divrepro.core.errors import UserError
+from divrepro.sections.gridworld import run_cell
 
 
 def test_run_contract_skip_and_refuse(tmp_path):

@@ -13,7 +13,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from divrepro.gridworld import run_cell
+from divrepro.sections.gridworld import run_cell
 
 # Ray >= 2.61 requires token authentication for every cluster: a fresh token per test session,
 # shared by the head and the sweep's driver through the environment.
@@ -23,7 +23,7 @@ STEPS = "1500"
 
 
 def _sweep(runs: Path, *extra: str) -> list[str]:
-    return [sys.executable, "-m", "divrepro.cli", "sweep", "gridworld", "--size", "6",
+    return [sys.executable, "-m", "divrepro.cli.app", "sweep", "gridworld", "--size", "6",
             "--size", "8", "--reward", "sparse", "--seeds", "2", "--steps", STEPS,
             "--checkpoint-every", "300", "--runs-dir", str(runs), *extra]
 
@@ -79,7 +79,7 @@ def ray_head():
 
 def test_ray_sweep_survives_a_killed_worker(ray_head, tmp_path):
     runs = tmp_path / "runs"
-    cmd = [sys.executable, "-m", "divrepro.cli", "sweep", "gridworld", "--size", "8",
+    cmd = [sys.executable, "-m", "divrepro.cli.app", "sweep", "gridworld", "--size", "8",
            "--reward", "sparse", "--method", "dqn", "--method", "div-dqn", "--seeds", "2",
            "--steps", "5000", "--checkpoint-every", "300", "--runs-dir", str(runs),
            "--launcher", "ray", "--address", ray_head, "--workers", "2"]
@@ -116,7 +116,7 @@ def test_ray_sweep_survives_a_killed_worker(ray_head, tmp_path):
 
 def test_mujoco_sweep_then_rerun_skips_everything(tmp_path):
     runs = tmp_path / "runs"
-    cmd = [sys.executable, "-m", "divrepro.cli", "sweep", "mujoco", "--task", "SparseReacher",
+    cmd = [sys.executable, "-m", "divrepro.cli.app", "sweep", "mujoco", "--task", "SparseReacher",
            "--method", "ddpg-div-dis", "--method", "ddpg-ou", "--seeds", "2", "--steps", "300",
            "--checkpoint-every", "100", "--runs-dir", str(runs), "--workers", "2"]
     r = subprocess.run(cmd, env=ENV, capture_output=True, text=True, timeout=600)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import html
 from pathlib import Path
 
-from divrepro.errors import UserError
+from divrepro.core.errors import UserError
 from divrepro.report import figures, scores
 from divrepro.report.claims import claim_frame, claims_markdown, verdict_frame
 from divrepro.report.load import find_runs

@@ -170,7 +170,7 @@ def mujoco_curves(runs: list[Run], out_dir: Path, points: int = 100) -> list[Pat
 def atari_curves(runs: list[Run], out_dir: Path, points: int = 100) -> list[Path]:
     """Figs. 3 (DQN family) and 4 (A2C family): a 2x4 grid of games each, median and IQR over
     seeds of the running mean of the last ten unclipped training-episode returns vs frames."""
-    from divrepro.atari.envs import GAMES
+    from divrepro.envs.atari import GAMES
 
     written = []
     for fam, fig_no in (("dqn", 3), ("a2c", 4)):

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from divrepro.errors import UserError
+from divrepro.core.errors import UserError
 from divrepro.runs import PROGRESS_COLUMNS
 
 

@@ -6,8 +6,11 @@ import numpy as np
 import pandas as pd
 
 from divrepro.paper import METHOD_LABELS, TABLE1
-from divrepro.presets import GRIDWORLD_METHODS, GRIDWORLD_SIZES
 from divrepro.report.load import Run
+from divrepro.sections.gridworld import SIZES as GRIDWORLD_SIZES
+from divrepro.sections.gridworld import Gridworld
+
+GRIDWORLD_METHODS = Gridworld.default_methods
 
 REWARD_ORDER = ("deceptive", "sparse")
 

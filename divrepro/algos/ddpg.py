@@ -1,0 +1,175 @@
+"""DDPG with plug-in exploration: OU action noise, parameter noise, and diversity (Div-DDPG).
+
+One learner for E seeds at once (E = 1 is the single-seed path), as dqn.py; the training loop
+is ddpg_trainer.py. Methods:
+- ``ddpg-ou``: Eq. (2) actor, OU noise on actions (Lillicrap et al. 2016).
+- ``ddpg-param``: adaptive parameter-space noise on a layer-normalised actor (Plappert et al.).
+- ``ddpg-div-dis`` / ``ddpg-div-linear``: Eq. (6), L = -Q(s, pi(s)) - alpha clip(MSE(pi(s), a')),
+  with a' the action stored in the replay, alpha by Eq. (8) or linearly; no action noise.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+
+from divrepro.core import rng
+from divrepro.core.config import DiversityConfig, MethodConfig
+from divrepro.core.nets import EnsembleMLP, seed_generators
+from divrepro.core.optim import LeanAdam
+from divrepro.diversity import (
+    action_mse,
+    clip_distance,
+    diversity_loss,
+)
+
+METHODS = ("ddpg-ou", "ddpg-param", "ddpg-div-linear", "ddpg-div-dis")
+
+
+@dataclass(frozen=True)
+class DDPGConfig(MethodConfig):
+    """Defaults are OpenAI Baselines' DDPG (its ddpg/ code) unless REPRODUCE.md says otherwise."""
+
+    methods = METHODS
+    diversity_rules = {"ddpg-div-dis": "distance", "ddpg-div-linear": "linear"}
+
+    method: str = "ddpg-ou"
+    total_steps: int = 100_000
+    hidden: tuple[int, ...] = (64, 64)
+    actor_lr: float = 1e-4
+    critic_lr: float = 1e-3
+    gamma: float = 0.99
+    tau: float = 0.01
+    batch_size: int = 64
+    buffer_size: int = 1_000_000
+    learning_starts: int = 1_000
+    ou_sigma: float = 0.2
+    ou_theta: float = 0.15
+    ou_dt: float = 1e-2
+    param_sigma_init: float = 0.2
+    param_delta: float = 0.2
+    param_adapt_every: int = 50
+    div: DiversityConfig = field(
+        default_factory=lambda: DiversityConfig(alpha_max=100.0, delta=0.04, clip_c=0.5))
+
+
+
+def ou_step(x: np.ndarray, theta: float, sigma: float, dt: float, normal: np.ndarray) -> np.ndarray:
+    """One Ornstein-Uhlenbeck step towards 0: x + theta (0 - x) dt + sigma sqrt(dt) N(0, 1)."""
+    return x - theta * x * dt + sigma * math.sqrt(dt) * normal
+
+
+def adapt_param_sigma(sigma: np.ndarray, distance: np.ndarray, delta: float) -> np.ndarray:
+    """Adaptive parameter noise (Plappert et al. 2018): x1.01 if d <= delta, else /1.01."""
+    return np.where(np.asarray(distance) <= delta, sigma * 1.01, sigma / 1.01)
+
+
+def action_rms_distance(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    """sqrt(mean((a - b)^2)) over batch and action dims: (E, B, A) x2 -> (E,)."""
+    return ((a - b) ** 2).mean(dim=(1, 2)).sqrt()
+
+
+def critic_loss(q: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """E[(y - Q(s, a))^2] with y = r + gamma Q'(s', pi'(s')) (Sec. 2.2). (E, B) -> (E,)."""
+    return ((target - q) ** 2).mean(dim=-1)
+
+
+def actor_loss(q_pi: torch.Tensor) -> torch.Tensor:
+    """L_actor = -E_s[Q(s, pi(s))] (Eq. 2). (E, B) -> (E,)."""
+    return -q_pi.mean(dim=-1)
+
+
+class DDPGLearner:
+    """Actor, critic, their targets, optimisers, and per-seed alpha / parameter-noise sigma."""
+
+    def __init__(self, cfg: DDPGConfig, seeds: list[int], obs_dim: int, act_dim: int,
+                 act_scale: float, device: torch.device | str = "cpu") -> None:
+        self.cfg, self.n, self.act_scale = cfg, len(seeds), act_scale
+        self.device = torch.device(device)
+        ln = cfg.method == "ddpg-param"
+        a_sizes, c_sizes = [obs_dim, *cfg.hidden, act_dim], [obs_dim + act_dim, *cfg.hidden, 1]
+        ga, gc = seed_generators(seeds, rng.INIT), seed_generators(seeds, rng.CRITIC_INIT)
+        self.actor = EnsembleMLP(a_sizes, ga, layer_norm=ln)
+        self.actor_target = EnsembleMLP(a_sizes, ga, layer_norm=ln)
+        self.perturbed = EnsembleMLP(a_sizes, ga, layer_norm=ln)
+        self.critic = EnsembleMLP(c_sizes, gc, layer_norm=ln)
+        self.critic_target = EnsembleMLP(c_sizes, gc, layer_norm=ln)
+        for net, src in ((self.actor_target, self.actor), (self.critic_target, self.critic),
+                         (self.perturbed, self.actor)):
+            net.load_state_dict(src.state_dict())
+            net.requires_grad_(False)
+        for net in (self.actor, self.actor_target, self.perturbed, self.critic,
+                    self.critic_target):
+            net.to(self.device)  # initialised on the CPU, so every device gets the same weights
+        self.actor_opt = LeanAdam(list(self.actor.parameters()), lr=cfg.actor_lr)
+        self.critic_opt = LeanAdam(list(self.critic.parameters()), lr=cfg.critic_lr)
+        self.alpha = cfg.initial_alpha(self.n)
+        self.param_sigma = np.full(self.n, cfg.param_sigma_init)
+        self.last_distance = np.full(self.n, np.nan)
+
+    def pi(self, net: EnsembleMLP, obs: torch.Tensor) -> torch.Tensor:
+        return torch.tanh(net(obs)) * self.act_scale
+
+    def q(self, net: EnsembleMLP, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
+        return net(torch.cat([obs, act], dim=-1)).squeeze(-1)
+
+    @torch.no_grad()
+    def act(self, obs: np.ndarray, perturbed: bool) -> np.ndarray:
+        x = torch.from_numpy(obs).unsqueeze(1).to(self.device)
+        return self.pi(self.perturbed if perturbed else self.actor, x).squeeze(1).cpu().numpy()
+
+    @torch.no_grad()
+    def perturb(self, members: np.ndarray, normals: list[np.ndarray]) -> None:
+        """Perturbed actor for ``members``: theta + sigma_k N(0, I), one flat draw per member."""
+        for k, z in zip(members, normals):
+            start = 0
+            for p_src, p_dst in zip(self.actor.parameters(), self.perturbed.parameters()):
+                size = p_src[k].numel()
+                noise = torch.from_numpy(z[start : start + size]).to(self.device).view_as(p_src[k])
+                p_dst[k] = p_src[k] + float(self.param_sigma[k]) * noise
+                start += size
+
+    @property
+    def actor_param_count(self) -> int:
+        return sum(p[0].numel() for p in self.actor.parameters())
+
+    def update(self, batch: dict[str, torch.Tensor], step: int) -> None:
+        cfg = self.cfg
+        with torch.no_grad():
+            q_next = self.q(self.critic_target, batch["next_obs"],
+                            self.pi(self.actor_target, batch["next_obs"]))
+            y = batch["rewards"] + cfg.gamma * (1.0 - batch["terminated"]) * q_next
+        loss_c = critic_loss(self.q(self.critic, batch["obs"], batch["actions"]), y)
+        self.critic_opt.zero_grad()
+        loss_c.sum().backward()
+        self.critic_opt.step()
+
+        pi = self.pi(self.actor, batch["obs"])
+        loss_a = actor_loss(self.q(self.critic, batch["obs"], pi))
+        if cfg.diversity is not None:
+            distance = action_mse(pi, batch["actions"])  # prior actions a' from the replay
+            alpha = torch.from_numpy(self.alpha.astype(np.float32)).to(self.device)
+            loss_a = diversity_loss(loss_a, clip_distance(distance, cfg.div.clip_c), alpha)
+            mean_distance = distance.detach().mean(dim=-1).cpu().numpy().astype(np.float64)
+            self.last_distance = mean_distance
+            self.alpha = cfg.next_alpha(self.alpha, mean_distance, step)
+        self.actor_opt.zero_grad()
+        loss_a.sum().backward()
+        self.actor_opt.step()
+        self._soft_update()
+
+    @torch.no_grad()
+    def adapt_param_noise(self, obs: torch.Tensor) -> None:
+        d = action_rms_distance(self.pi(self.perturbed, obs), self.pi(self.actor, obs))
+        self.last_distance = d.cpu().numpy().astype(np.float64)
+        self.param_sigma = adapt_param_sigma(self.param_sigma, self.last_distance,
+                                             self.cfg.param_delta)
+
+    @torch.no_grad()
+    def _soft_update(self) -> None:
+        tau = self.cfg.tau
+        for net, tgt in ((self.actor, self.actor_target), (self.critic, self.critic_target)):
+            torch._foreach_lerp_(list(tgt.parameters()), list(net.parameters()), tau)

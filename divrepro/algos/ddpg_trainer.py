@@ -1,0 +1,150 @@
+"""The DDPG training loop (Sec. 4.4) for E seeds of a gymnasium env, in lockstep, resumable."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+from divrepro.algos.ddpg import DDPGConfig, DDPGLearner, ou_step
+from divrepro.core import rng
+from divrepro.core.replay import EnsembleReplay
+from divrepro.core.trainer import Trainer
+from divrepro.envs.state import env_state, load_env_state
+
+
+class DDPGTrainer(Trainer):
+    """E = len(seeds) copies of ``make_env()``: act, store, one update per step."""
+
+    _NETS = ("actor", "actor_target", "perturbed", "critic", "critic_target")
+
+    def __init__(self, cfg: DDPGConfig, make_env: Callable[[], gym.Env], seeds: list[int],
+                 device: torch.device | str = "cpu") -> None:
+        super().__init__(seeds, cfg.total_steps)
+        self.cfg = cfg
+        self.envs = [make_env() for _ in seeds]
+        self.space = space = self.envs[0].action_space
+        obs_dim, act_dim = self.envs[0].observation_space.shape[0], space.shape[0]
+        n = len(seeds)
+        self.learner = DDPGLearner(cfg, seeds, obs_dim, act_dim, float(np.max(space.high)),
+                                   device)
+        self.replay = EnsembleReplay(n, min(cfg.buffer_size, cfg.total_steps), obs_dim,
+                                     action_dim=act_dim)
+        self.streams = {"replay": rng.SeedStreams(seeds, rng.REPLAY, (cfg.batch_size,)),
+                        "ou": rng.SeedStreams(seeds, rng.NOISE, (act_dim,), kind="normal")}
+        self.perturb_rngs = [np.random.default_rng([s, rng.PERTURB]) for s in seeds]
+        self.obs = np.stack([e.reset(seed=s)[0] for e, s in zip(self.envs, seeds)]).astype(
+            np.float32)
+        self.ou = np.zeros((n, act_dim))
+        self.ep_ret, self.ep_len = np.zeros(n), np.zeros(n, dtype=np.int64)
+        self.ep_hits = np.zeros(n, dtype=bool)
+        self.episodes = np.zeros(n, dtype=np.int64)
+        self.param = cfg.method == "ddpg-param"
+        if self.param:
+            self._perturb(np.arange(n))
+
+    def _perturb(self, members: np.ndarray) -> None:
+        count = self.learner.actor_param_count
+        self.learner.perturb(members, [self.perturb_rngs[k].standard_normal(count, dtype=np.float32)
+                                       for k in members])
+
+    def advance(self) -> None:
+        cfg, learner, space, step = self.cfg, self.learner, self.space, self.step
+        actions = learner.act(self.obs, perturbed=self.param)
+        if cfg.method == "ddpg-ou":
+            self.ou = ou_step(self.ou, cfg.ou_theta, cfg.ou_sigma, cfg.ou_dt,
+                              self.streams["ou"].next())
+            actions = actions + self.ou
+        actions = np.clip(actions, space.low, space.high).astype(np.float32)
+        results = [e.step(a) for e, a in zip(self.envs, actions)]
+        next_obs = np.stack([r[0] for r in results]).astype(np.float32)
+        reward = np.array([r[1] for r in results], dtype=np.float64)
+        term = np.array([r[2] for r in results])
+        done = term | np.array([r[3] for r in results])
+        self.replay.add(self.obs, actions, reward, next_obs, term)
+        self.ep_ret += reward
+        self.ep_len += 1
+        self.ep_hits |= reward > 0
+        self.obs = next_obs
+        if done.any():
+            self._end_episodes(step, done)
+        if step >= cfg.learning_starts:
+            batch = self.replay.sample(self.streams["replay"].next())
+            if learner.device.type != "cpu":
+                batch = {k: v.to(learner.device, non_blocking=True) for k, v in batch.items()}
+            learner.update(batch, step)
+            if self.param and step % cfg.param_adapt_every == 0:
+                learner.adapt_param_noise(batch["obs"])
+        self.step = step + 1
+
+    def _end_episodes(self, step: int, done: np.ndarray) -> None:
+        cfg, learner = self.cfg, self.learner
+        idx = np.flatnonzero(done)
+        for k in idx:
+            self.episodes[k] += 1
+            self.rows[k].append({
+                "step": step + 1, "episode": int(self.episodes[k]),
+                "return": float(self.ep_ret[k]), "length": int(self.ep_len[k]),
+                "success": int(self.ep_hits[k]), "epsilon": None,
+                "alpha": float(learner.alpha[k]) if cfg.diversity else None,
+                "distance": (float(learner.last_distance[k])
+                             if cfg.diversity or self.param else None),
+                "wall_time": round(self.wall(), 3),
+            })
+            self.obs[k] = self.envs[k].reset()[0]
+            self.ou[k] = 0.0
+        self.ep_ret[done], self.ep_len[done], self.ep_hits[done] = 0.0, 0, False
+        if self.param:
+            self._perturb(idx)
+
+    def shared_state(self) -> dict[str, Any]:
+        L, replay = self.learner, self.replay.state()
+        return {"adam_steps": {opt: [t.clone() for t in getattr(L, opt).steps]
+                               for opt in ("actor_opt", "critic_opt")},
+                "replay_ptr": replay["ptr"], "replay_size": replay["size"],
+                **rng.shared_state(self.streams)}
+
+    def seed_state(self) -> dict[str, Any]:
+        L, replay = self.learner, self.replay.state()
+        per_seed: dict[str, Any] = {name: dict(getattr(L, name).state_dict())
+                                    for name in self._NETS}
+        for opt in ("actor_opt", "critic_opt"):
+            o = getattr(L, opt)
+            per_seed[opt] = {"exp_avgs": list(o.exp_avgs), "exp_avg_sqs": list(o.exp_avg_sqs)}
+        return {**per_seed,
+                "alpha": L.alpha.copy(), "param_sigma": L.param_sigma.copy(),
+                "last_distance": L.last_distance.copy(),
+                "replay": {k: v for k, v in replay.items() if isinstance(v, np.ndarray)},
+                "streams": rng.seed_state(self.streams),
+                "perturb_rngs": [r.bit_generator.state for r in self.perturb_rngs],
+                "envs": [env_state(e) for e in self.envs],
+                "obs": self.obs.copy(), "ou": self.ou.copy(), "ep_ret": self.ep_ret.copy(),
+                "ep_len": self.ep_len.copy(), "ep_hits": self.ep_hits.copy(),
+                "episodes": self.episodes.copy()}
+
+    def load_seed_state(self, ps: dict[str, Any], shared: dict[str, Any]) -> None:
+        L = self.learner
+        for name in self._NETS:
+            getattr(L, name).load_state_dict(ps[name])
+        for opt in ("actor_opt", "critic_opt"):
+            getattr(L, opt).load_state_dict({**ps[opt], "steps": shared["adam_steps"][opt]})
+        L.alpha = np.array(ps["alpha"], dtype=np.float64)
+        L.param_sigma = np.array(ps["param_sigma"], dtype=np.float64)
+        L.last_distance = np.array(ps["last_distance"], dtype=np.float64)
+        self.replay.load_state({**ps["replay"], "ptr": shared["replay_ptr"],
+                                "size": shared["replay_size"]})
+        rng.load_state(self.streams, ps, shared)
+        for r, st in zip(self.perturb_rngs, ps["perturb_rngs"]):
+            r.bit_generator.state = st
+        for e, st in zip(self.envs, ps["envs"]):
+            load_env_state(e, st)
+        self.obs, self.ou = np.array(ps["obs"]), np.array(ps["ou"])
+        self.ep_ret, self.ep_len = np.array(ps["ep_ret"]), np.array(ps["ep_len"])
+        self.ep_hits, self.episodes = np.array(ps["ep_hits"]), np.array(ps["episodes"])
+
+    def close(self) -> None:
+        for e in self.envs:
+            e.close()

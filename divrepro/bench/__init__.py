@@ -1,0 +1,1 @@
+"""Throughput benchmarks (`divrepro bench`), each beside its Stable-Baselines3 peer."""

@@ -1,0 +1,1 @@
+"""Shared building blocks: random streams, configs, networks, replay, optimiser, the trainer base."""

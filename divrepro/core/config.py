@@ -1,0 +1,77 @@
+"""What every learner's frozen dataclass config shares: the method check, the diversity settings
+(:class:`DiversityConfig`, one for all four learners) and a JSON-ready dict."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from divrepro.diversity import scheduled_alpha
+
+
+@dataclass(frozen=True)
+class DiversityConfig:
+    """The diversity term's settings (Sec. 3.3-3.4): alpha's start and bounds, Eq. (8)'s delta,
+    the clip constant c, and the linear schedule's length as a fraction of the budget.
+
+    Which rule a method uses (Eq. 8 ``distance`` or ``linear``) is the method's, not a setting.
+    """
+
+    alpha_init: float = 1.0
+    alpha_min: float = 1e-3
+    alpha_max: float = 100.0
+    delta: float = 1e-5
+    clip_c: float = 1e-3
+    decay_fraction: float = 1.0
+
+    def next_alpha(self, rule: str, alpha: np.ndarray, mean_distance: np.ndarray, step: int,
+                   total_steps: int) -> np.ndarray:
+        """alpha for the next update, per seed (E,) -> (E,): Eq. (8), bounded, or linear."""
+        return scheduled_alpha(
+            rule, alpha, mean_distance, step, delta=self.delta, alpha_min=self.alpha_min,
+            alpha_max=self.alpha_max, alpha_init=self.alpha_init,
+            decay_steps=int(self.decay_fraction * total_steps))
+
+
+class MethodConfig:
+    """Mixin for ``@dataclass(frozen=True)`` configs with ``method`` and ``div`` fields.
+
+    Subclasses set (unannotated, so they are not dataclass fields) ``methods``, the names
+    they accept, and ``diversity_rules``, which method uses which alpha rule.
+    """
+
+    methods: ClassVar[tuple[str, ...]] = ()
+    diversity_rules: ClassVar[dict[str, str]] = {}
+
+    def __post_init__(self) -> None:
+        method = self.method  # type: ignore[attr-defined]
+        if method not in self.methods:
+            raise ValueError(f"unknown method {method!r}; choose from {', '.join(self.methods)}")
+
+    @property
+    def diversity(self) -> str | None:
+        """The alpha rule of this method (``distance`` or ``linear``), or None for a baseline."""
+        return self.diversity_rules.get(self.method)  # type: ignore[attr-defined]
+
+    def initial_alpha(self, n: int) -> np.ndarray:
+        """alpha_0 for each of ``n`` seeds (0 for a method without the diversity term)."""
+        div: DiversityConfig = self.div  # type: ignore[attr-defined]
+        return np.full(n, div.alpha_init if self.diversity else 0.0)
+
+    def next_alpha(self, alpha: np.ndarray, mean_distance: np.ndarray, step: int) -> np.ndarray:
+        """This method's alpha rule applied once: (E,) -> (E,)."""
+        assert self.diversity is not None
+        return self.div.next_alpha(  # type: ignore[attr-defined]
+            self.diversity, alpha, mean_distance, step, self.total_steps)  # type: ignore[attr-defined]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The fields, tuples as lists (as they read back from config.json)."""
+        def plain(v: Any) -> Any:
+            if isinstance(v, dict):
+                return {k: plain(x) for k, x in v.items()}
+            return list(v) if isinstance(v, tuple) else v
+
+        return plain(dataclasses.asdict(self))  # type: ignore[call-overload]

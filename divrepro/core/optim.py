@@ -1,0 +1,77 @@
+"""A lean Adam: torch's own fused Adam kernel, without the Optimizer wrapper.
+
+For a 64-64 MLP the wrapper's per-step Python work (hooks, param groups, state lookups) costs
+about as much as the kernel itself; calling torch's functional ``adam`` directly removes it.
+The update is ``torch.optim.Adam(params, lr, eps=eps, fused=True)``'s.
+
+Why ``min_block``: the fused CPU kernel updates a tensor in SIMD blocks and its last few
+elements in a scalar tail, and the two paths can round differently. An ensemble's 4-wide
+output bias is 20 floats for 5 seeds (seeds 0-3 in the vector body, seed 4 in the tail) but
+4 floats for a lone seed (all tail), so a lone seed drifted from its row in a batched cell
+after a few dozen updates. Tensors smaller than ``min_block`` floats are updated inside a
+zero-padded buffer of that size, so a lone seed takes the vector body as seeds 0-3 of a
+5-seed batch do. (Seed 4 of a 5-seed batch stays in the tail: see REPRODUCE.md.)
+"""
+
+from __future__ import annotations
+
+import torch
+from torch.optim.adam import adam as _functional_adam
+
+# 16 floats: one AVX-512 vector, two AVX2 ones.
+SIMD_BLOCK = 16
+
+
+class LeanAdam:
+    """Adam (Kingma & Ba 2015) with betas (0.9, 0.999), on torch's fused kernel (CPU or CUDA)."""
+
+    def __init__(self, params: list[torch.nn.Parameter], lr: float, eps: float = 1e-8,
+                 min_block: int = 1) -> None:
+        self.params = list(params)
+        self.lr, self.eps = lr, eps
+        # the padded length each parameter is updated in (its own length if big enough)
+        self.lengths = [max(p.numel(), min_block) for p in self.params]
+        self.exp_avgs = [torch.zeros_like(p) for p in self.params]
+        self.exp_avg_sqs = [torch.zeros_like(p) for p in self.params]
+        self.steps = [torch.zeros((), device=p.device) for p in self.params]
+
+    def zero_grad(self) -> None:
+        for p in self.params:
+            p.grad = None
+
+    def _padded(self, i: int, t: torch.Tensor) -> torch.Tensor:
+        if self.lengths[i] == t.numel():
+            return t
+        out = t.new_zeros(self.lengths[i])
+        out[: t.numel()] = t.reshape(-1)
+        return out
+
+    @torch.no_grad()
+    def step(self) -> None:
+        small = [i for i, p in enumerate(self.params) if self.lengths[i] != p.numel()]
+        if not small:
+            params, grads = self.params, [p.grad for p in self.params]
+            avgs, sqs = self.exp_avgs, self.exp_avg_sqs
+        else:
+            params = [self._padded(i, p.data) for i, p in enumerate(self.params)]
+            grads = [self._padded(i, p.grad) for i, p in enumerate(self.params)]
+            avgs = [self._padded(i, m) for i, m in enumerate(self.exp_avgs)]
+            sqs = [self._padded(i, v) for i, v in enumerate(self.exp_avg_sqs)]
+        _functional_adam(
+            params, grads, avgs, sqs, [], self.steps, fused=True, amsgrad=False, beta1=0.9,
+            beta2=0.999, lr=self.lr, weight_decay=0.0, eps=self.eps, maximize=False,
+            has_complex=False,
+        )
+        for i in small:  # copy the padded results back into the real tensors
+            n = self.params[i].numel()
+            self.params[i].data.view(-1).copy_(params[i][:n])
+            self.exp_avgs[i].view(-1).copy_(avgs[i][:n])
+            self.exp_avg_sqs[i].view(-1).copy_(sqs[i][:n])
+
+    def state_dict(self) -> dict[str, list[torch.Tensor]]:
+        return {"exp_avgs": self.exp_avgs, "exp_avg_sqs": self.exp_avg_sqs, "steps": self.steps}
+
+    def load_state_dict(self, state: dict[str, list[torch.Tensor]]) -> None:
+        for name in ("exp_avgs", "exp_avg_sqs", "steps"):
+            for dst, src in zip(getattr(self, name), state[name], strict=True):
+                dst.copy_(src)

@@ -1,0 +1,83 @@
+"""Per-seed random streams, drawn in chunks so the hot loop pays one numpy call per chunk.
+
+Each (seed, stream) pair owns a numpy Generator, so seed k draws the same numbers whether it
+trains alone or batched with other seeds.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+# Stream ids: one per purpose, so changing one purpose's draws never shifts another's.
+# A stream is numpy's default_rng([seed, id]), or torch's generator seeded seed * 1_000_003 + id
+# (nets.seed_generators); every learner draws from these and nothing else.
+EPSILON, RANDOM_ACTION, REPLAY, NOISE, INIT = range(5)
+PERTURB = NOISE + 10  # parameter-noise perturbations (DDPG)
+CRITIC_INIT = INIT + 100  # DDPG's critic weights, apart from the actor's
+
+
+class SeedStreams:
+    """Per-step draws of a fixed ``shape`` for each seed: :meth:`next` returns (E, *shape)."""
+
+    def __init__(
+        self,
+        seeds: list[int],
+        stream: int,
+        shape: tuple[int, ...],
+        kind: str = "uniform",
+        chunk: int = 1024,
+    ) -> None:
+        if kind not in ("uniform", "normal"):
+            raise ValueError(f"kind must be 'uniform' or 'normal', got {kind!r}")
+        self.rngs = [np.random.default_rng([seed, stream]) for seed in seeds]
+        self.shape, self.kind, self.chunk = shape, kind, chunk
+        self._buf = np.empty((len(seeds), chunk, *shape), dtype=np.float32)
+        self._pos = chunk
+
+    def _refill(self) -> None:
+        for k, rng in enumerate(self.rngs):
+            size = (self.chunk, *self.shape)
+            if self.kind == "uniform":
+                self._buf[k] = rng.random(size, dtype=np.float32)
+            else:
+                self._buf[k] = rng.standard_normal(size, dtype=np.float32)
+        self._pos = 0
+
+    def next(self) -> np.ndarray:
+        if self._pos == self.chunk:
+            self._refill()
+        out = self._buf[:, self._pos]
+        self._pos += 1
+        return out
+
+    def state(self) -> dict[str, Any]:
+        return {
+            "rngs": [rng.bit_generator.state for rng in self.rngs],
+            "buf": self._buf.copy(),
+            "pos": self._pos,
+        }
+
+    def load_state(self, state: dict[str, Any]) -> None:
+        for rng, s in zip(self.rngs, state["rngs"]):
+            rng.bit_generator.state = s
+        self._buf[...] = state["buf"]
+        self._pos = state["pos"]
+
+
+def seed_state(streams: dict[str, SeedStreams]) -> dict[str, Any]:
+    """The per-seed part of named streams' state, for a checkpoint's ``per_seed``."""
+    return {name: {"rngs": st["rngs"], "buf": st["buf"]}
+            for name, st in ((n, s.state()) for n, s in streams.items())}
+
+
+def shared_state(streams: dict[str, SeedStreams]) -> dict[str, Any]:
+    """The part all seeds share (the chunk position), for a checkpoint's ``shared``."""
+    return {"stream_pos": {name: s.state()["pos"] for name, s in streams.items()}}
+
+
+def load_state(streams: dict[str, SeedStreams], per_seed: dict[str, Any],
+               shared: dict[str, Any]) -> None:
+    for name, stream in streams.items():
+        stream.load_state({**per_seed["streams"][name], "pos": shared["stream_pos"][name]})

@@ -1,0 +1,158 @@
+"""The one checkpoint/resume loop every section uses (gridworld, MuJoCo, and later Atari).
+
+A trainer (DQNTrainer, DDPGTrainer) exposes ``step``, ``finished``, ``rows``, ``elapsed``,
+``run(until, on_steps, should_stop)``, ``state_dict()`` and ``load_state_dict()``; the caller
+holds the run directories' locks.
+"""
+
+from __future__ import annotations
+
+import signal
+import threading
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, Protocol
+
+from divrepro import runs
+from divrepro.runs import checkpoint, locks
+
+# Env steps between checkpoints: about 1% overhead for a 5-seed gridworld cell.
+DEFAULT_CHECKPOINT_EVERY = 10_000
+
+
+class Trainer(Protocol):
+    step: int
+    elapsed: float
+    rows: list[list[dict[str, Any]]]
+
+    @property
+    def finished(self) -> bool: ...
+
+    def run(self, until: int | None = None, on_steps: Callable[[int], None] | None = None,
+            report_every: int = 1000, should_stop: Callable[[], bool] | None = None) -> None: ...
+
+    def state_dict(self) -> dict[str, Any]: ...
+
+    def load_state_dict(self, state: dict[str, Any]) -> None: ...
+
+
+class StopFlag:
+    """Turns SIGINT into a flag the loop checks between steps (main thread only)."""
+
+    def __init__(self) -> None:
+        self.stop = False
+        self._previous: Any = None
+
+    def __enter__(self) -> StopFlag:
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._handle)
+        return self
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        self.stop = True
+
+    def __exit__(self, *exc: object) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+
+
+def train_resumable(
+    trainer: Trainer,
+    paths: list[Path],
+    specs: list[dict[str, Any]],
+    label: str,
+    checkpoint_every: int,
+    on_steps: Callable[[int], None] | None,
+    log: Callable[[str], None],
+) -> None:
+    """Resume from the newest checkpoint all ``paths`` share (else start and write configs),
+    train to the end with a checkpoint every ``checkpoint_every`` steps, and on Ctrl-C write a
+    checkpoint and raise KeyboardInterrupt. ``on_steps(k)`` counts steps summed over seeds.
+    """
+    state = checkpoint.latest_common(paths, log)
+    if state is not None:
+        trainer.load_state_dict(state)
+        log(f"{label}: resuming from step {trainer.step}")
+    else:
+        if any((p / checkpoint.CURRENT).exists() for p in paths):
+            log(f"{label}: no usable common checkpoint, from scratch")
+        for path, spec in zip(paths, specs):
+            runs.write_config(path, spec)
+    for path in paths:
+        runs.append_history(path, "start" if trainer.step == 0 else "resume", trainer.step)
+    n = len(paths)
+    if on_steps is not None and trainer.step:
+        on_steps(trainer.step * n)
+    report = (lambda k: on_steps(k * n)) if on_steps is not None else None
+
+    def save() -> None:
+        full = trainer.state_dict()
+        for k, path in enumerate(paths):
+            checkpoint.save(path, checkpoint.split(full, k))
+
+    with StopFlag() as flag:
+        while not trainer.finished:
+            until = (trainer.step // checkpoint_every + 1) * checkpoint_every
+            trainer.run(until, on_steps=report, should_stop=lambda: flag.stop)
+            if flag.stop:
+                save()
+                for path in paths:
+                    runs.append_history(path, "interrupted", trainer.step)
+                raise KeyboardInterrupt(f"checkpoint written at step {trainer.step}")
+            if not trainer.finished:
+                save()
+
+
+def finish_runs(
+    trainer: Trainer, paths: list[Path], total_steps: int, batched: int,
+    extra: Callable[[int, Path], None] | None = None,
+) -> None:
+    """Write progress.csv, section extras and result.json (last), then drop the checkpoints."""
+    for k, path in enumerate(paths):
+        runs.write_progress(path, trainer.rows[k],
+                            getattr(trainer, "columns", runs.PROGRESS_COLUMNS))
+        if extra is not None:
+            extra(k, path)
+        runs.write_result(path, trainer.rows[k], {
+            "steps": total_steps,
+            "wall_time_s": round(trainer.elapsed, 2),
+            "batched_seeds": batched,
+            "steps_per_s": round(total_steps / max(trainer.elapsed, 1e-9), 1),
+        })
+        checkpoint.remove(path)
+        runs.append_history(path, "finish", trainer.step)
+
+
+def run_seeds(
+    seeds: list[int],
+    paths: dict[int, Path],
+    specs: dict[int, dict[str, Any]],
+    train: Callable[[list[int]], list[runs.SeedOutcome]],
+    batch: bool = True,
+    wait_for_lock: bool = True,
+) -> list[runs.SeedOutcome]:
+    """Skip finished seeds, lock the rest, and ``train`` the ones this process holds.
+
+    Seeds train together when ``batch``, else one at a time. A directory with a different
+    config raises UserError before anything trains; one locked by another process is waited
+    for (``wait_for_lock``) or reported "busy"; one finished meanwhile is skipped.
+    """
+    outcomes: dict[int, runs.SeedOutcome] = {}
+
+    def finished(seed: int) -> bool:
+        if runs.run_status(paths[seed], specs[seed]) == "finished":
+            outcomes[seed] = runs.SeedOutcome(seed, "skipped", runs.read_last10(paths[seed]),
+                                              paths[seed])
+            return True
+        return False
+
+    todo = [s for s in seeds if not finished(s)]
+    for group in ([todo] if batch and todo else [[s] for s in todo]):
+        with locks.locked([paths[s] for s in group], wait=wait_for_lock) as got:
+            for seed, ok in zip(group, got):
+                if not ok:
+                    outcomes[seed] = runs.SeedOutcome(seed, "busy", None, paths[seed])
+            mine = [s for s, ok in zip(group, got) if ok and not finished(s)]
+            if mine:
+                outcomes.update({o.seed: o for o in train(mine)})
+    return [outcomes[s] for s in seeds]

@@ -1,0 +1,148 @@
+"""The section protocol: what a section of the paper declares, and the one way a cell runs.
+
+A *cell* is one (setting, method) pair of a section: ``sparse-50`` / ``div-dqn`` of the
+gridworld, ``SparseReacher`` / ``ddpg-ou`` of MuJoCo, ``Freeway`` / ``a2c`` of Atari. Each
+section (gridworld.py, mujoco.py, atari.py) subclasses :class:`Section` once: its cells, its
+budgets, its defaults, its config and trainer for a cell. ``divrepro <section>``,
+``divrepro sweep <section>`` (local or Ray) and ``divrepro bench <section>`` all go through it,
+and :func:`run_cell` is the only place a cell is trained.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, ClassVar
+
+import torch
+
+from divrepro import runs
+from divrepro.core.errors import UserError
+from divrepro.core.trainer import Trainer
+from divrepro.runs import SeedOutcome
+from divrepro.runs.resume import finish_runs, run_seeds, train_resumable
+
+BUDGETS = ("smoke", "paper")
+
+
+def check_budget(budget: str) -> None:
+    if budget not in BUDGETS:
+        raise UserError(f"unknown --budget {budget!r}; choose from {', '.join(BUDGETS)}")
+
+
+def learning_starts_for(total_steps: int) -> int:
+    """Updates start after 1,000 steps (Baselines), or a quarter of a budget under 10,000."""
+    return 1_000 if total_steps >= 10_000 else max(1, total_steps // 4)
+
+
+def _stderr(msg: str) -> None:
+    print(f"divrepro: {msg}", file=sys.stderr, flush=True)
+
+
+class Section:
+    """One section of the paper. Subclasses fill in the class attributes and four methods.
+
+    ``options`` are a section's own knobs that change a run (the gridworld's ``obs``, Atari's
+    ``replay_size``), passed as keywords to :meth:`config`, :meth:`run_spec` and
+    :meth:`make_trainer`; ``device`` is where the networks run.
+    """
+
+    name: ClassVar[str]
+    methods: ClassVar[tuple[str, ...]]
+    default_methods: ClassVar[tuple[str, ...]]
+    default_seeds: ClassVar[int]
+    batch_seeds: ClassVar[bool] = True  # train a cell's seeds as one ensemble
+    checkpoint_every: ClassVar[int] = 10_000
+
+    def steps(self, budget: str, cell: str) -> int:
+        """Env (agent) steps per seed of ``cell`` at a named budget."""
+        raise NotImplementedError
+
+    def config(self, cell: str, method: str, total_steps: int, **options: Any) -> Any:
+        """The learner config of a cell at ``total_steps`` steps per seed."""
+        raise NotImplementedError
+
+    def env_spec(self, cell: str, **options: Any) -> dict[str, Any]:
+        """What config.json's ``run.env`` records of the cell's environment."""
+        raise NotImplementedError
+
+    def make_trainer(self, cell: str, cfg: Any, seeds: list[int], device: torch.device,
+                     **options: Any) -> Trainer:
+        raise NotImplementedError
+
+    def check_cell(self, cell: str) -> None:
+        """Raise UserError for a cell this section does not have."""
+
+    def write_extras(self, trainer: Trainer, k: int, path: Path) -> None:
+        """Files a run adds beside progress.csv (the gridworld's visit counts)."""
+
+    def resolve_steps(self, budget: str, cell: str, steps: int | None) -> int:
+        check_budget(budget)
+        if steps is not None and steps < 1:
+            raise UserError(f"--steps must be at least 1, got {steps}")
+        return steps if steps is not None else self.steps(budget, cell)
+
+    def run_spec(self, cell: str, method: str, seed: int, budget: str, cfg: Any,
+                 **options: Any) -> dict[str, Any]:
+        """Everything that determines a run's result: what config.json's ``run`` holds."""
+        return {"section": self.name, "env": self.env_spec(cell, **options), "method": method,
+                "seed": seed, "budget": budget, "agent": cfg.to_dict()}
+
+    def paths_and_specs(self, runs_dir: Path, cell: str, method: str, seeds: list[int],
+                        budget: str, steps: int | None, **options: Any
+                        ) -> tuple[Any, dict[int, Path], dict[int, dict[str, Any]]]:
+        cfg = self.config(cell, method, self.resolve_steps(budget, cell, steps), **options)
+        paths = {s: runs.seed_dir(runs_dir, self.name, cell, method, s) for s in seeds}
+        specs = {s: self.run_spec(cell, method, s, budget, cfg, **options) for s in seeds}
+        return cfg, paths, specs
+
+    def check_runs(self, runs_dir: Path, cells: list[tuple[str, str]], seeds: list[int],
+                   budget: str, steps: int | None, **options: Any) -> None:
+        """Refuse, before anything trains, run directories that hold another configuration."""
+        runs.check_writable(runs_dir)
+        for cell, method in cells:
+            _, paths, specs = self.paths_and_specs(runs_dir, cell, method, seeds, budget,
+                                                   steps, **options)
+            for s in seeds:
+                runs.run_status(paths[s], specs[s])
+
+
+def run_cell(
+    section: Section, runs_dir: Path, cell: str, method: str, seeds: list[int], budget: str,
+    steps: int | None = None, *, batch: bool | None = None,
+    on_steps: Callable[[int], None] | None = None, checkpoint_every: int | None = None,
+    wait_for_lock: bool = True, log: Callable[[str], None] = _stderr, device: str = "cpu",
+    **options: Any,
+) -> list[SeedOutcome]:
+    """Train the unfinished seeds of one cell (together when the section batches) and write
+    their run directories.
+
+    Finished runs are skipped; a directory with a different config raises UserError before
+    anything is trained; a partial run resumes from its checkpoint; Ctrl-C writes a checkpoint
+    and raises KeyboardInterrupt. Runs locked by another process are waited for
+    (``wait_for_lock``) or reported "busy". ``on_steps(k)`` counts steps summed over seeds.
+    """
+    from divrepro.core.device import resolve_device
+
+    section.check_cell(cell)
+    dev = resolve_device(device)
+    every = checkpoint_every or section.checkpoint_every
+    cfg, paths, specs = section.paths_and_specs(runs_dir, cell, method, seeds, budget, steps,
+                                                **options)
+
+    def train(mine: list[int]) -> list[SeedOutcome]:
+        if dev.type == "cpu":
+            torch.set_num_threads(1)
+        trainer = section.make_trainer(cell, cfg, mine, dev, **options)
+        group = [paths[s] for s in mine]
+        train_resumable(trainer, group, [specs[s] for s in mine],
+                        f"{cell} {method} seeds {mine}", every, on_steps, log)
+        finish_runs(trainer, group, cfg.total_steps, len(mine),
+                    extra=lambda k, path: section.write_extras(trainer, k, path))
+        trainer.close()
+        return [SeedOutcome(s, "trained", runs.last_ten_average(trainer.rows[k]), paths[s])
+                for k, s in enumerate(mine)]
+
+    use_batch = section.batch_seeds if batch is None else batch and section.batch_seeds
+    return run_seeds(seeds, paths, specs, train, batch=use_batch, wait_for_lock=wait_for_lock)

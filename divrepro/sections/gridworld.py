@@ -1,0 +1,115 @@
+"""Sec. 4.2, the huge gridworld (Table 1, Fig. 2): cells ``<reward>-<size>`` x DQN methods."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from divrepro import runs
+from divrepro.algos.dqn import DQNConfig
+from divrepro.algos.dqn_collectors import VectorDQNTrainer
+from divrepro.core.errors import UserError
+from divrepro.core.trainer import Trainer
+from divrepro.envs.gridworld import REWARD_SETTINGS, VecGridworld, default_max_steps
+from divrepro.sections.base import Section, learning_starts_for
+from divrepro.sections.base import run_cell as run_section_cell
+
+SIZES = (50, 100, 200)
+METHODS = ("dqn", "noisy-dqn", "div-dqn", "div-dqn-linear")
+OBS_ENCODINGS = ("scaled", "raw")
+
+
+def cell_name(reward: str, size: int) -> str:
+    return f"{reward}-{size}"
+
+
+def parse_cell(cell: str) -> tuple[str, int]:
+    """``sparse-50`` -> ("sparse", 50)."""
+    reward, size = cell.rsplit("-", 1)
+    return reward, int(size)
+
+
+def encode_coordinates(size: int) -> Callable[[np.ndarray], np.ndarray]:
+    """Network input: the absolute coordinate scaled from [0, size - 1] to [-1, 1]."""
+    scale = 2.0 / (size - 1)
+
+    def encode(obs: np.ndarray) -> np.ndarray:
+        return (obs.astype(np.float32) * np.float32(scale)) - np.float32(1.0)
+
+    return encode
+
+
+def encoder(obs: str, size: int) -> Callable[[np.ndarray], np.ndarray]:
+    """``scaled`` (the default): coordinates in [-1, 1]; ``raw``: the coordinates as they are."""
+    if obs == "scaled":
+        return encode_coordinates(size)
+    if obs == "raw":
+        return lambda o: o.astype(np.float32)
+    raise UserError(f"unknown observation encoding {obs!r}; choose scaled or raw")
+
+
+class Gridworld(Section):
+    name = "gridworld"
+    methods = METHODS
+    default_methods = ("dqn", "noisy-dqn", "div-dqn")
+    default_seeds = 5
+
+    def steps(self, budget: str, cell: str) -> int:
+        """``paper``: 2,000 x size env steps per seed (the paper gives no budget); ``smoke``
+        2,000."""
+        return 2_000 if budget == "smoke" else 2_000 * parse_cell(cell)[1]
+
+    def config(self, cell: str, method: str, total_steps: int, **options: Any) -> DQNConfig:
+        return DQNConfig(method=method, total_steps=total_steps,
+                         learning_starts=learning_starts_for(total_steps))
+
+    def env_spec(self, cell: str, obs: str = "scaled", **options: Any) -> dict[str, Any]:
+        # obs is recorded only when not the default, so older configurations still match
+        reward, size = parse_cell(cell)
+        env: dict[str, Any] = {"id": "divrepro/Gridworld-v0", "reward": reward, "size": size,
+                               "max_steps": default_max_steps(size)}
+        if obs != "scaled":
+            env["obs"] = obs
+        return env
+
+    def make_trainer(self, cell: str, cfg: DQNConfig, seeds: list[int],
+                     device: torch.device, obs: str = "scaled", **options: Any) -> Trainer:
+        reward, size = parse_cell(cell)
+        return VectorDQNTrainer(cfg, VecGridworld(len(seeds), size, reward), seeds,
+                                encoder(obs, size), 2, 4)
+
+    def write_extras(self, trainer: Trainer, k: int, path: Path) -> None:
+        runs.atomic_save_npy(path / "visits.npy", trainer.env.visits[k])  # type: ignore[attr-defined]
+
+    def select(self, sizes: list[int] | None, reward: str) -> list[str]:
+        """The cells named by ``--size`` (repeatable) and ``--reward`` (one, or both)."""
+        sizes = sizes or list(SIZES)
+        for s in sizes:
+            if s < 2:
+                raise UserError(f"--size must be an integer of at least 2, got {s}")
+        if reward != "both" and reward not in REWARD_SETTINGS:
+            raise UserError(f"unknown --reward {reward!r}; choose sparse, deceptive or both")
+        rewards = list(REWARD_SETTINGS) if reward == "both" else [reward]
+        return [cell_name(r, s) for r in rewards for s in sizes]
+
+
+SECTION = Gridworld()
+
+
+def gridworld_config(method: str, budget: str, size: int, steps: int | None = None
+                     ) -> DQNConfig:
+    """The DQN configuration of one gridworld cell (either reward)."""
+    cell = cell_name("sparse", size)
+    return SECTION.config(cell, method, SECTION.resolve_steps(budget, cell, steps))
+
+
+def run_cell(runs_dir: Path, reward: str, size: int, method: str, seeds: list[int],
+             budget: str, steps: int | None = None, batch: bool = True,
+             **kwargs: Any) -> list[runs.SeedOutcome]:
+    """:func:`sections.base.run_cell` for the cell ``<reward>-<size>``."""
+    return run_section_cell(SECTION, runs_dir, cell_name(reward, size), method, seeds, budget,
+                            steps, batch=batch, **kwargs)

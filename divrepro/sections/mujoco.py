@@ -1,0 +1,72 @@
+"""Sec. 4.4, MuJoCo (Fig. 5): cells are tasks x the four DDPG methods."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import torch
+
+import divrepro.envs  # noqa: F401  (registers the sparse and arm tasks)
+from divrepro import runs
+from divrepro.algos.ddpg import METHODS, DDPGConfig
+from divrepro.algos.ddpg_trainer import DDPGTrainer
+from divrepro.core.errors import UserError
+from divrepro.sections.base import Section, learning_starts_for
+from divrepro.sections.base import run_cell as run_section_cell
+
+# Thrower and Striker: gymnasium dropped them; ours are in divrepro/envs/arm_tasks.py.
+TASKS = {
+    "HalfCheetah": "HalfCheetah-v5",
+    "Humanoid": "Humanoid-v5",
+    "Pusher": "Pusher-v5",
+    "Thrower": "divrepro/Thrower-v0",
+    "Striker": "divrepro/Striker-v0",
+    "SparseReacher": "divrepro/SparseReacher-v0",
+    "SparseHalfCheetah": "divrepro/SparseHalfCheetah-v0",
+}
+# read off Fig. 5's x-axes (the text gives no budget); 1M for the dense tasks
+PAPER_STEPS = {"SparseHalfCheetah": 200_000, "SparseReacher": 100_000}
+
+
+class Mujoco(Section):
+    name = "mujoco"
+    methods = METHODS
+    default_methods = METHODS
+    default_cells = ("SparseHalfCheetah", "SparseReacher")
+    default_seeds = 3
+
+    def steps(self, budget: str, cell: str) -> int:
+        """``paper``: 1M steps for the dense tasks, 200K SparseHalfCheetah, 100K SparseReacher;
+        ``smoke`` (1,000 steps, one Thrower/Striker episode ten times over) only shows it runs."""
+        return 1_000 if budget == "smoke" else PAPER_STEPS.get(cell, 1_000_000)
+
+    def check_cell(self, cell: str) -> None:
+        if cell not in TASKS:
+            raise UserError(f"unknown task {cell!r}; choose from {', '.join(TASKS)}")
+
+    def config(self, cell: str, method: str, total_steps: int, **options: Any) -> DDPGConfig:
+        return DDPGConfig(method=method, total_steps=total_steps,
+                          learning_starts=learning_starts_for(total_steps))
+
+    def env_spec(self, cell: str, **options: Any) -> dict[str, Any]:
+        return {"id": TASKS[cell], "task": cell}
+
+    def make_trainer(self, cell: str, cfg: DDPGConfig, seeds: list[int],
+                     device: torch.device, **options: Any) -> DDPGTrainer:
+        return DDPGTrainer(cfg, lambda: gym.make(TASKS[cell]), seeds, device=device)
+
+
+SECTION = Mujoco()
+
+
+def mujoco_steps(budget: str, task: str) -> int:
+    return SECTION.resolve_steps(budget, task, None)
+
+
+def run_cell(runs_dir: Path, task: str, method: str, seeds: list[int], budget: str,
+             steps: int | None = None, **kwargs: Any) -> list[runs.SeedOutcome]:
+    """:func:`sections.base.run_cell` for one MuJoCo task."""
+    kwargs.setdefault("log", lambda msg: None)
+    return run_section_cell(SECTION, runs_dir, task, method, seeds, budget, steps, **kwargs)
