@@ -107,7 +107,8 @@ def test_bench_mujoco_runs_and_prints_a_table():
     import subprocess
     import sys
 
-    r = subprocess.run([sys.executable, "-m", "divrepro.cli.app", "bench", "mujoco", "--steps", "50",
+    r = subprocess.run([sys.executable, "-m", "divrepro.cli.app", "bench", "mujoco",
+                        "--steps", "50",
                         "--warmup", "64", "--seeds", "1", "--method", "ddpg-ou", "--no-sb3"],
                        capture_output=True, text=True, timeout=300, env={
                            **__import__("os").environ, "COLUMNS": "200"})

@@ -9,9 +9,9 @@ import pytest
 import torch
 
 from divrepro.algos import a2c, dqn_collectors
-from divrepro.algos.cnn import NoisyLinear
 from divrepro.algos.icm import ICM, forward_loss, icm_loss, intrinsic_reward, inverse_loss
 from divrepro.core.frame_replay import FrameReplay
+from divrepro.core.noisy import NoisyLinear, factorised_noise
 from divrepro.envs.atari import EpisodeTracker, make_env
 from divrepro.sections import atari as ar
 
@@ -40,7 +40,7 @@ def test_icm_module_shapes_and_detached_reward():
 
 
 def test_noisy_linear_by_hand():
-    assert NoisyLinear.scale(torch.tensor([4.0, -9.0, 0.0])).tolist() == [2.0, -3.0, 0.0]
+    assert factorised_noise(torch.tensor([4.0, -9.0, 0.0])).tolist() == [2.0, -3.0, 0.0]
     layer = NoisyLinear(2, 1, factorised=True, sigma0=0.5)
     assert layer.weight_sigma.flatten().tolist() == pytest.approx([0.5 / math.sqrt(2)] * 2)
     with torch.no_grad():
@@ -101,7 +101,7 @@ def test_frame_replay_stores_each_frame_once_and_rebuilds_stacks():
         rb.record(action=t % 2, reward=float(t), done=done, q_prior=np.array([t, -t]))
     for idx in range(4):
         assert np.array_equal(rb._states(np.array([idx]))[0], stacks[idx])
-    batch = rb.sample(np.random.default_rng(0), 64)
+    batch = {k: v[0].numpy() for k, v in rb.sample(np.random.default_rng(0), 64).items()}
     assert set(batch["rewards"].tolist()) <= {0.0, 1.0, 2.0, 3.0}  # never the newest slot
     for k in range(64):
         t = int(batch["rewards"][k])

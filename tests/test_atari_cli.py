@@ -94,11 +94,19 @@ def test_resume_continues_from_a_checkpoint(family):
     resumed = make()
     resumed.load_state_dict(checkpoint.merge([checkpoint.decode(blob)]))
     assert resumed.step == part.step and len(resumed.rows[0]) == len(part.rows[0])
-    net = resumed.q if family == "dqn" else resumed.model
-    ref = part.q if family == "dqn" else part.model
+    net = resumed.learner.online if family == "dqn" else resumed.model
+    ref = part.learner.online if family == "dqn" else part.model
     assert all(np.array_equal(a.detach().numpy(), b.detach().numpy())
                for a, b in zip(net.parameters(), ref.parameters()))
     if family == "a2c":
         assert len(resumed.priors) == len(part.priors) > 0
     resumed.run()
     assert resumed.finished and resumed.rows[0][-1]["step"] <= cfg.total_steps
+    again = make()  # the same checkpoint resumed twice continues the same way
+    again.load_state_dict(checkpoint.merge([checkpoint.decode(blob)]))
+    again.run()
+
+    def strip(rows: list[dict]) -> str:  # as JSON, so NaN distances compare equal
+        return json.dumps([{k: v for k, v in r.items() if k != "wall_time"} for r in rows])
+
+    assert strip(again.rows[0]) == strip(resumed.rows[0])

@@ -63,10 +63,12 @@ def _free_port() -> int:
 
 @pytest.fixture
 def ray_head():
-    pytest.importorskip("ray")
-    ray_bin = shutil.which("ray")
-    if ray_bin is None:
-        pytest.skip("ray CLI not on PATH")
+    import ray  # noqa: F401  (a test dependency: fail, never skip, when it is missing)
+
+    # the ray CLI beside this interpreter, whether or not the venv's bin is on PATH
+    ray_bin = str(Path(sys.executable).with_name("ray"))
+    if not Path(ray_bin).exists():
+        ray_bin = shutil.which("ray") or ray_bin
     port = _free_port()
     start = [ray_bin, "start", "--head", "--node-ip-address=127.0.0.1", f"--port={port}",
              "--num-cpus=2", "--include-dashboard=false", "--disable-usage-stats"]
@@ -126,3 +128,37 @@ def test_mujoco_sweep_then_rerun_skips_everything(tmp_path):
     assert r.returncode == 0 and "0 runs trained, 4 already finished" in r.stdout + r.stderr
     for d in runs.glob("mujoco/*/*/seed-*"):
         assert _history(d) == ["start", "finish"]
+
+
+ATARI_SWEEP = ["sweep", "atari", "--game", "Freeway", "--method", "dqn", "--method", "a2c",
+               "--seeds", "1", "--budget", "smoke", "--device", "cpu"]
+
+
+def _atari_sweep(runs: Path, *extra: str) -> subprocess.CompletedProcess:
+    cmd = [sys.executable, "-m", "divrepro.cli.app", *ATARI_SWEEP, "--runs-dir", str(runs),
+           *extra]
+    return subprocess.run(cmd, env=ENV, capture_output=True, text=True, timeout=600)
+
+
+def test_atari_sweep_local_then_rerun_skips(tmp_path):
+    runs = tmp_path / "runs"
+    r = _atari_sweep(runs, "--workers", "2")
+    assert r.returncode == 0, r.stderr
+    assert "2 runs trained" in r.stdout + r.stderr
+    for method in ("dqn", "a2c"):
+        d = runs / "atari" / "Freeway" / method / "seed-0"
+        assert (d / "result.json").exists() and _history(d) == ["start", "finish"]
+        assert len(pd.read_csv(d / "progress.csv")) >= 1
+    r = _atari_sweep(runs, "--workers", "2")
+    assert r.returncode == 0 and "0 runs trained, 2 already finished" in r.stdout + r.stderr
+
+
+def test_atari_sweep_on_a_local_ray_head(ray_head, tmp_path):
+    runs = tmp_path / "runs"
+    r = _atari_sweep(runs, "--launcher", "ray", "--address", ray_head, "--workers", "2")
+    assert r.returncode == 0, r.stderr
+    ref = tmp_path / "ref"
+    assert _atari_sweep(ref, "--workers", "1").returncode == 0
+    for method in ("dqn", "a2c"):
+        rel = Path("atari/Freeway") / method / "seed-0"
+        pd.testing.assert_frame_equal(_progress(runs / rel), _progress(ref / rel))

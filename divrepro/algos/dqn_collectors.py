@@ -256,13 +256,13 @@ class FrameDQNTrainer(DQNTrainer):
 
     def seed_state(self) -> dict[str, Any]:
         return {**super().seed_state(), "replay": [self.replay.state()],
-                "rng": [self.rng.bit_generator.state], "gen": [self.gen.get_state()]}
+                "rng": [self.rng.bit_generator.state], "gen": [self.gen.get_state().numpy()]}
 
     def load_seed_state(self, per_seed: dict[str, Any], shared: dict[str, Any]) -> None:
         super().load_seed_state(per_seed, shared)
         self.replay.load_state(per_seed["replay"][0])
         self.rng.bit_generator.state = per_seed["rng"][0]
-        self.gen.set_state(per_seed["gen"][0])
+        self.gen.set_state(torch.from_numpy(per_seed["gen"][0]))
         self._start_episodes()
 
     def close(self) -> None:

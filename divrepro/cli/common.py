@@ -143,11 +143,8 @@ def named_selection(
     from divrepro.sections import SECTIONS
 
     section = SECTIONS[section_name]
-    names = list(section.default_cells)  # type: ignore[attr-defined]
-    if given:
-        for g in given:
-            section.check_cell(g)
-        names = given
+    names = choose(flag, given, section.cell_names,  # type: ignore[attr-defined]
+                   list(section.default_cells))  # type: ignore[attr-defined]
     methods = choose("--method", method, section.methods, list(section.default_methods))
     check_budget(budget)
     check_steps(steps)

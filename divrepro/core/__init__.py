@@ -1,1 +1,1 @@
-"""Shared building blocks: random streams, configs, networks, replay, optimiser, the trainer base."""
+"""Shared building blocks: random streams, configs, networks, replay, the optimiser, the trainer."""

@@ -49,6 +49,7 @@ class Atari(Section):
     methods = METHODS
     default_methods = ("div-dqn-dis",)
     default_cells = ("Freeway",)
+    cell_names = tuple(GAMES)
     default_seeds = 3
     batch_seeds = False
     # checkpoints hold the replay (up to 7 GB at 1M transitions), so they are rarer

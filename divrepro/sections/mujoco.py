@@ -35,6 +35,7 @@ class Mujoco(Section):
     methods = METHODS
     default_methods = METHODS
     default_cells = ("SparseHalfCheetah", "SparseReacher")
+    cell_names = tuple(TASKS)
     default_seeds = 3
 
     def steps(self, budget: str, cell: str) -> int:
