@@ -147,8 +147,8 @@ def test_atari_sweep_local_then_rerun_skips(tmp_path):
     assert "2 runs trained" in r.stdout + r.stderr
     for method in ("dqn", "a2c"):
         d = runs / "atari" / "Freeway" / method / "seed-0"
+        # no Freeway episode ends within 500 agent steps: the run is finished, its log empty
         assert (d / "result.json").exists() and _history(d) == ["start", "finish"]
-        assert len(pd.read_csv(d / "progress.csv")) >= 1
     r = _atari_sweep(runs, "--workers", "2")
     assert r.returncode == 0 and "0 runs trained, 2 already finished" in r.stdout + r.stderr
 
