@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import Annotated
 
+import typer
 from rich.console import Console
 from rich.progress import (
     BarColumn,
@@ -20,6 +22,22 @@ from rich.text import Text
 
 from divrepro.core.errors import Interrupted, UserError
 from divrepro.runs import SeedOutcome
+
+# Options every sweep command takes (the ``divrepro sweep <section>`` commands share them).
+Seeds = Annotated[int | None, typer.Option(help="Run seeds 0..N-1. [default: the section's]")]
+Seed = Annotated[list[int] | None, typer.Option(help="Explicit seed; repeatable.")]
+Budget = Annotated[str, typer.Option(help="Named budget: smoke or paper.")]
+Steps = Annotated[int | None, typer.Option(help="Env (agent) steps per seed (overrides).")]
+SharedRunsDir = Annotated[Path, typer.Option(help="Shared runs directory.")]
+Workers = Annotated[int, typer.Option(help="Cells trained at once.")]
+Launcher = Annotated[str, typer.Option(help="local (process pool) or ray.")]
+Address = Annotated[str | None, typer.Option(
+    help="Ray cluster address (ray launcher); default: start a local cluster.")]
+CpusPerTask = Annotated[float, typer.Option(help="Ray CPUs per cell.")]
+GpusPerTask = Annotated[float, typer.Option(help="Ray GPUs per cell.")]
+CheckpointEvery = Annotated[int, typer.Option(help="Checkpoint every N env (agent) steps.")]
+Device = Annotated[str, typer.Option(
+    help="Networks on: cpu, cuda or auto (CUDA if torch sees a GPU).")]
 
 console = Console(stderr=True)
 

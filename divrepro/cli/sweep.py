@@ -7,7 +7,24 @@ from typing import Annotated
 
 import typer
 
-from divrepro.cli.common import console, gridworld_selection, make_progress, named_selection
+from divrepro.cli.common import (
+    Address,
+    Budget,
+    CheckpointEvery,
+    CpusPerTask,
+    Device,
+    GpusPerTask,
+    Launcher,
+    Seed,
+    Seeds,
+    SharedRunsDir,
+    Steps,
+    Workers,
+    console,
+    gridworld_selection,
+    make_progress,
+    named_selection,
+)
 from divrepro.core.errors import UserError
 
 sweep_app = typer.Typer(help="Run a whole section's grid: resumable, locked, parallel.",
@@ -21,19 +38,17 @@ def sweep_gridworld(
     reward: Annotated[str, typer.Option(help="sparse, deceptive or both.")] = "both",
     method: Annotated[list[str] | None, typer.Option(
         help="Repeatable. [default: dqn, noisy-dqn, div-dqn]")] = None,
-    seeds: Annotated[int | None, typer.Option(help="Run seeds 0..N-1. [default: 5]")] = None,
-    seed: Annotated[list[int] | None, typer.Option(help="Explicit seed; repeatable.")] = None,
-    budget: Annotated[str, typer.Option(help="Named budget: smoke or paper.")] = "paper",
-    steps: Annotated[int | None, typer.Option(help="Env steps per seed (overrides).")] = None,
-    runs_dir: Annotated[Path, typer.Option(help="Shared runs directory.")] = Path("runs"),
-    workers: Annotated[int, typer.Option(help="Cells trained at once.")] = 2,
-    launcher: Annotated[str, typer.Option(help="local (process pool) or ray.")] = "local",
-    address: Annotated[str | None, typer.Option(
-        help="Ray cluster address (ray launcher); default: start a local cluster.")] = None,
-    cpus_per_task: Annotated[float, typer.Option(help="Ray CPUs per cell.")] = 1.0,
-    gpus_per_task: Annotated[float, typer.Option(help="Ray GPUs per cell.")] = 0.0,
-    checkpoint_every: Annotated[int, typer.Option(
-        help="Checkpoint every N env steps.")] = 10_000,
+    seeds: Seeds = None,
+    seed: Seed = None,
+    budget: Budget = "paper",
+    steps: Steps = None,
+    runs_dir: SharedRunsDir = Path("runs"),
+    workers: Workers = 2,
+    launcher: Launcher = "local",
+    address: Address = None,
+    cpus_per_task: CpusPerTask = 1.0,
+    gpus_per_task: GpusPerTask = 0.0,
+    checkpoint_every: CheckpointEvery = 10_000,
 ) -> None:
     """Every cell of Table 1: finished runs skipped, partial ones resumed, in parallel."""
     from divrepro.runs.sweep import section_tasks
@@ -53,21 +68,18 @@ def sweep_mujoco(
         help="Repeatable. [default: SparseHalfCheetah, SparseReacher]")] = None,
     method: Annotated[list[str] | None, typer.Option(
         help="Repeatable. [default: all four DDPG methods]")] = None,
-    seeds: Annotated[int | None, typer.Option(help="Run seeds 0..N-1. [default: 3]")] = None,
-    seed: Annotated[list[int] | None, typer.Option(help="Explicit seed; repeatable.")] = None,
-    budget: Annotated[str, typer.Option(help="Named budget: smoke or paper.")] = "paper",
-    steps: Annotated[int | None, typer.Option(help="Env steps per seed (overrides).")] = None,
-    runs_dir: Annotated[Path, typer.Option(help="Shared runs directory.")] = Path("runs"),
-    workers: Annotated[int, typer.Option(help="Cells trained at once.")] = 2,
-    launcher: Annotated[str, typer.Option(help="local (process pool) or ray.")] = "local",
-    address: Annotated[str | None, typer.Option(
-        help="Ray cluster address (ray launcher); default: start a local cluster.")] = None,
-    cpus_per_task: Annotated[float, typer.Option(help="Ray CPUs per cell.")] = 1.0,
-    gpus_per_task: Annotated[float, typer.Option(help="Ray GPUs per cell.")] = 0.0,
-    checkpoint_every: Annotated[int, typer.Option(
-        help="Checkpoint every N env steps.")] = 10_000,
-    device: Annotated[str, typer.Option(
-        help="Networks on: cpu, cuda or auto (CUDA if torch sees a GPU).")] = "cpu",
+    seeds: Seeds = None,
+    seed: Seed = None,
+    budget: Budget = "paper",
+    steps: Steps = None,
+    runs_dir: SharedRunsDir = Path("runs"),
+    workers: Workers = 2,
+    launcher: Launcher = "local",
+    address: Address = None,
+    cpus_per_task: CpusPerTask = 1.0,
+    gpus_per_task: GpusPerTask = 0.0,
+    checkpoint_every: CheckpointEvery = 10_000,
+    device: Device = "cpu",
 ) -> None:
     """Every (task, method) cell of Fig. 5 that exists: skipped, resumed or trained."""
     from divrepro.runs.sweep import section_tasks
@@ -86,23 +98,20 @@ def sweep_atari(
         help="Repeatable, as `divrepro atari`. [default: Freeway]")] = None,
     method: Annotated[list[str] | None, typer.Option(
         help="Repeatable, as `divrepro atari`. [default: div-dqn-dis]")] = None,
-    seeds: Annotated[int | None, typer.Option(help="Run seeds 0..N-1. [default: 3]")] = None,
-    seed: Annotated[list[int] | None, typer.Option(help="Explicit seed; repeatable.")] = None,
-    budget: Annotated[str, typer.Option(help="Named budget: smoke or paper.")] = "paper",
-    steps: Annotated[int | None, typer.Option(help="Agent steps per seed (overrides).")] = None,
+    seeds: Seeds = None,
+    seed: Seed = None,
+    budget: Budget = "paper",
+    steps: Steps = None,
     replay_size: Annotated[int | None, typer.Option(
         help="DQN replay capacity in transitions. [default: 1,000,000]")] = None,
-    runs_dir: Annotated[Path, typer.Option(help="Shared runs directory.")] = Path("runs"),
-    workers: Annotated[int, typer.Option(help="Cells trained at once.")] = 2,
-    launcher: Annotated[str, typer.Option(help="local (process pool) or ray.")] = "local",
-    address: Annotated[str | None, typer.Option(
-        help="Ray cluster address (ray launcher); default: start a local cluster.")] = None,
-    cpus_per_task: Annotated[float, typer.Option(help="Ray CPUs per cell.")] = 1.0,
-    gpus_per_task: Annotated[float, typer.Option(help="Ray GPUs per cell.")] = 0.0,
-    checkpoint_every: Annotated[int, typer.Option(
-        help="Checkpoint every N agent steps.")] = 250_000,
-    device: Annotated[str, typer.Option(
-        help="Networks on: cpu, cuda or auto (CUDA if torch sees a GPU).")] = "cpu",
+    runs_dir: SharedRunsDir = Path("runs"),
+    workers: Workers = 2,
+    launcher: Launcher = "local",
+    address: Address = None,
+    cpus_per_task: CpusPerTask = 1.0,
+    gpus_per_task: GpusPerTask = 0.0,
+    checkpoint_every: CheckpointEvery = 250_000,
+    device: Device = "cpu",
 ) -> None:
     """Every (game, method) cell of Figs. 3-4 asked for: skipped, resumed or trained."""
     from divrepro.runs.sweep import section_tasks

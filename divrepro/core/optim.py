@@ -31,6 +31,7 @@ class LeanAdam:
         self.lr, self.eps = lr, eps
         # the padded length each parameter is updated in (its own length if big enough)
         self.lengths = [max(p.numel(), min_block) for p in self.params]
+        self.small = [i for i, p in enumerate(self.params) if self.lengths[i] != p.numel()]
         self.exp_avgs = [torch.zeros_like(p) for p in self.params]
         self.exp_avg_sqs = [torch.zeros_like(p) for p in self.params]
         self.steps = [torch.zeros((), device=p.device) for p in self.params]
@@ -48,7 +49,7 @@ class LeanAdam:
 
     @torch.no_grad()
     def step(self) -> None:
-        small = [i for i, p in enumerate(self.params) if self.lengths[i] != p.numel()]
+        small = self.small
         if not small:
             params, grads = self.params, [p.grad for p in self.params]
             avgs, sqs = self.exp_avgs, self.exp_avg_sqs

@@ -2,10 +2,11 @@
 
 Layout: the agent starts at the top-left cell (0, 0); the goal (reward 1) is the bottom-right cell.
 In the deceptive setting the central block (rows and columns in [0.2 size, 0.8 size), the middle
-60% of each side, as in the paper's 10x10 schematic) holds small rewards of 0.01 (FACTS.md explains
-why 0.01 and not the 0.001 of the main text). Every reward ends the episode. The observation is the
-agent's absolute coordinate (row, col). Actions: 0 north, 1 south, 2 west, 3 east; moving into a
-wall leaves the agent in place.
+60% of each side, as in the paper's 10x10 schematic) holds small rewards of 0.01, not the 0.001 of
+the main text: Table 1's entries are ten-episode means, and 0.604 = (6 x 1 + 4 x 0.01) / 10 and
+0.208 = (2 x 1 + 8 x 0.01) / 10 only add up with 0.01, as Fig. 1's legend says (REPRODUCE.md).
+Every reward ends the episode. The observation is the agent's absolute coordinate (row, col).
+Actions: 0 north, 1 south, 2 west, 3 east; moving into a wall leaves the agent in place.
 """
 
 from __future__ import annotations

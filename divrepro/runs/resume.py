@@ -1,8 +1,8 @@
-"""The one checkpoint/resume loop every section uses (gridworld, MuJoCo, and later Atari).
+"""The one checkpoint/resume loop every section uses (gridworld, MuJoCo and Atari).
 
-A trainer (DQNTrainer, DDPGTrainer) exposes ``step``, ``finished``, ``rows``, ``elapsed``,
-``run(until, on_steps, should_stop)``, ``state_dict()`` and ``load_state_dict()``; the caller
-holds the run directories' locks.
+A trainer (a core.trainer.Trainer: DQN, DDPG, A2C) exposes ``step``, ``finished``, ``rows``,
+``elapsed``, ``run(until, on_steps, should_stop)``, ``state_dict()`` and ``load_state_dict()``;
+the caller holds the run directories' locks.
 """
 
 from __future__ import annotations
