@@ -44,12 +44,13 @@ def action_mse(action: torch.Tensor, prior_action: torch.Tensor) -> torch.Tensor
     return ((action - prior_action.detach()) ** 2).mean(dim=-1)
 
 
-def clip_distance(distance: torch.Tensor, c: float) -> torch.Tensor:
+def clip_distance(distance: torch.Tensor, c: float | torch.Tensor) -> torch.Tensor:
     """Clip D to [-c, c] (Sec. 3.4). Where D is clipped, its gradient is zero.
 
-    Shapes: any -> same.
+    Shapes: any -> same; ``c`` a float or a tensor broadcastable to ``distance`` (one clip
+    constant per ensemble member: (E, 1) for (E, B) distances).
     """
-    if c <= 0:
+    if bool((torch.as_tensor(c) <= 0).any()):
         raise ValueError(f"clip constant c must be positive, got {c}")
     return distance.clamp(-c, c)
 
@@ -122,17 +123,30 @@ def linear_schedule(step: int, start: float, end: float, duration: int) -> float
     return start + frac * (end - start)
 
 
+ALPHA_RULES = ("distance", "linear", "fixed")
+
+
 def scheduled_alpha(
-    rule: str, alpha: np.ndarray, mean_distance: np.ndarray, step: int, *, delta: float,
-    alpha_min: float, alpha_max: float, alpha_init: float, decay_steps: int,
+    rule: str | np.ndarray, alpha: np.ndarray, mean_distance: np.ndarray, step: int, *,
+    delta: float | np.ndarray, alpha_min: float | np.ndarray, alpha_max: float | np.ndarray,
+    alpha_init: float | np.ndarray, decay_steps: int | np.ndarray,
 ) -> np.ndarray:
     """alpha for the next update, per seed: (E,) -> (E,).
 
     ``distance``: Eq. (8), kept in [alpha_min, alpha_max] (the rule is multiplicative and
-    would otherwise overflow or vanish over a long run); ``linear``: :func:`linear_alpha`.
+    would otherwise overflow or vanish over a long run); ``linear``: :func:`linear_alpha`;
+    ``fixed``: alpha_init throughout. Every setting may be a scalar or one value per member
+    (E,), so the members of one ensemble can follow different rules; each member's value is
+    what it would be alone.
     """
-    if rule == "distance":
-        return np.clip(distance_based_alpha(alpha, mean_distance, delta), alpha_min, alpha_max)
-    if rule == "linear":
-        return np.full(len(alpha), linear_alpha(step, alpha_init, decay_steps))
-    raise ValueError(f"rule must be 'distance' or 'linear', got {rule!r}")
+    alpha = np.asarray(alpha, dtype=np.float64)
+    rules = np.broadcast_to(np.asarray(rule), alpha.shape)
+    unknown = set(rules.tolist()) - set(ALPHA_RULES)
+    if unknown:
+        raise ValueError(f"rule must be one of {', '.join(ALPHA_RULES)}, got {sorted(unknown)}")
+    eq8 = np.clip(distance_based_alpha(alpha, mean_distance, delta), alpha_min, alpha_max)
+    decay = np.broadcast_to(np.asarray(decay_steps, dtype=np.float64), alpha.shape)
+    init = np.broadcast_to(np.asarray(alpha_init, dtype=np.float64), alpha.shape)
+    left = np.maximum(0.0, 1.0 - step / np.where(decay > 0, decay, 1.0))
+    linear = np.where(decay > 0, init * left, 0.0)  # linear_alpha, one value per member
+    return np.select([rules == "distance", rules == "linear"], [eq8, linear], init)

@@ -27,6 +27,8 @@ from torch.nn import functional as F
 
 from divrepro.algos.icm import ICM
 from divrepro.core.config import DiversityConfig, MethodConfig
+from divrepro.core.diagnostics import DiversityWindow
+from divrepro.core.members import MemberSchedules
 from divrepro.core.optim import SIMD_BLOCK, LeanAdam
 from divrepro.diversity import clip_distance, diversity_loss, softmax_policy_kl
 
@@ -101,13 +103,31 @@ def td_loss(q_sa: torch.Tensor, target: torch.Tensor, kind: str = "mse") -> torc
 
 
 def eq5_loss(td: torch.Tensor, q_all: torch.Tensor, q_prior: torch.Tensor,
-             alpha: torch.Tensor, c: float) -> tuple[torch.Tensor, torch.Tensor]:
+             alpha: torch.Tensor, c: float | torch.Tensor
+             ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """L_D = L_DQN - alpha E[clip(D_KL(softmax Q || softmax Q'), c)] (Eq. 5 with Sec. 3.4).
 
-    Shapes: td (E,), q_all and q_prior (E, B, A), alpha (E,) -> (loss (E,), D (E, B)).
+    Shapes: td (E,), q_all and q_prior (E, B, A), alpha (E,), c a float or (E, 1)
+    -> (loss (E,), D (E, B), clipped D (E, B)).
     """
     distance = softmax_policy_kl(q_all, q_prior)
-    return diversity_loss(td, clip_distance(distance, c), alpha), distance
+    clipped = clip_distance(distance, c)
+    return diversity_loss(td, clipped, alpha), distance, clipped
+
+
+def gradient_share(td: torch.Tensor, div_term: torch.Tensor, q_all: torch.Tensor
+                   ) -> torch.Tensor:
+    """The diversity term's share of the loss gradient at the Q-values, per member:
+    |d(alpha E[clip D])/dQ| / (|dL_DQN/dQ| + |d(alpha E[clip D])/dQ|), in [0, 1].
+
+    Shapes: td (E,), div_term (E,) = alpha E[clip D], q_all (E, B, A) -> (E,). Measured at the
+    network's output, where both terms meet, so it costs two small backward passes, not two
+    through the network. The graph is kept for the update's own backward pass.
+    """
+    g_td, = torch.autograd.grad(td.sum(), q_all, retain_graph=True)
+    g_div, = torch.autograd.grad(div_term.sum(), q_all, retain_graph=True)
+    n_td, n_div = g_td.flatten(1).norm(dim=1), g_div.flatten(1).norm(dim=1)
+    return n_div / (n_td + n_div).clamp_min(1e-30)
 
 
 class SingleNet(nn.Module):
@@ -139,12 +159,21 @@ class DQNLearner:
 
     ``make_net()`` builds one network mapping (E, B, *obs) to (E, B, A); it is called twice
     (online, then target) so each seed's initial weights come from its own stream.
+    ``members`` (one config per member, default ``cfg`` for all) may differ in the fields of
+    core/members.py: alpha rule, alpha_0, bounds, delta, c and the epsilon schedule.
     """
+
+    grad_every = 10  # updates between two samples of the gradient share (diagnostics)
 
     def __init__(self, cfg: DQNConfig, n: int, make_net: Callable[[], nn.Module], ensemble: bool,
                  device: torch.device | str = "cpu",
-                 make_icm: Callable[[], ICM] | None = None) -> None:
+                 make_icm: Callable[[], ICM] | None = None,
+                 members: list[DQNConfig] | None = None) -> None:
         self.cfg, self.n, self.ensemble = cfg, n, ensemble
+        self.members = members or [cfg] * n
+        if len(self.members) != n:
+            raise ValueError(f"{len(self.members)} member configs for {n} members")
+        self.schedules = MemberSchedules.of(self.members)
         self.device = torch.device(device)
         self.online = make_net().to(self.device)
         self.target = make_net().to(self.device)
@@ -157,8 +186,12 @@ class DQNLearner:
         self.icm = make_icm().to(self.device) if make_icm is not None else None
         self.icm_opt = (torch.optim.Adam(self.icm.parameters(), lr=cfg.lr)
                         if self.icm is not None else None)
-        self.alpha = cfg.initial_alpha(n)
+        self.alpha = self.schedules.initial_alpha()
         self.last_distance = np.full(n, np.nan)
+        self.clip_c = torch.tensor(self.schedules.clip_c, dtype=torch.float32,
+                                   device=self.device).unsqueeze(1)  # (E, 1)
+        self.window = DiversityWindow(n)
+        self.updates = 0
 
     @torch.no_grad()
     def q_values(self, obs: np.ndarray) -> np.ndarray:
@@ -195,9 +228,19 @@ class DQNLearner:
         loss = td_loss(q_sa, y, cfg.loss)
         if cfg.diversity is not None:
             alpha = torch.from_numpy(self.alpha.astype(np.float32)).to(self.device)
-            loss, distance = eq5_loss(loss, q_all, batch["q_prior"], alpha, cfg.div.clip_c)
+            td = loss
+            loss, distance, clipped = eq5_loss(td, q_all, batch["q_prior"], alpha, self.clip_c)
             self.last_distance = distance.detach().mean(dim=-1).cpu().numpy().astype(np.float64)
-            self.alpha = cfg.next_alpha(self.alpha, self.last_distance, step)
+            share = None
+            if self.updates % self.grad_every == 0:
+                share = gradient_share(td, alpha * clipped.mean(dim=-1), q_all).cpu().numpy()
+            sch = self.schedules
+            self.window.add(self.last_distance, self.alpha <= sch.alpha_min,
+                            self.alpha >= sch.alpha_max,
+                            (distance.detach().abs() > self.clip_c).float().mean(-1).cpu().numpy(),
+                            share)
+            self.alpha = sch.next_alpha(self.alpha, self.last_distance, step)
+        self.updates += 1
         self.optimizer.zero_grad()
         loss.sum().backward()
         if cfg.max_grad_norm is not None:
@@ -215,7 +258,8 @@ class DQNLearner:
             "target": wrap(dict(self.target.state_dict())),
             "exp_avgs": wrap(list(self.optimizer.exp_avgs)),
             "exp_avg_sqs": wrap(list(self.optimizer.exp_avg_sqs)),
-            "alpha": self.alpha.copy(), "last_distance": self.last_distance.copy()}
+            "alpha": self.alpha.copy(), "last_distance": self.last_distance.copy(),
+            "window": self.window.state(), "updates": np.full(self.n, self.updates)}
         if self.icm is not None:
             st["icm"] = [{"net": self.icm.state_dict(), "opt": self.icm_opt.state_dict()}]
         return st
@@ -229,6 +273,9 @@ class DQNLearner:
                                         "steps": adam_steps})
         self.alpha = np.array(st["alpha"], dtype=np.float64)
         self.last_distance = np.array(st["last_distance"], dtype=np.float64)
+        if "window" in st:
+            self.window.load(st["window"])  # type: ignore[arg-type]
+            self.updates = int(np.asarray(st["updates"])[0])
         if self.icm is not None:
             self.icm.load_state_dict(st["icm"][0]["net"])
             self.icm_opt.load_state_dict(st["icm"][0]["opt"])

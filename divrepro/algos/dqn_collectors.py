@@ -24,13 +24,17 @@ from divrepro.algos.cnn import QNetwork
 from divrepro.algos.dqn import DQNConfig, DQNLearner, SingleNet
 from divrepro.algos.icm import ICM
 from divrepro.core import rng
+from divrepro.core.diagnostics import DIAGNOSTIC_COLUMNS
 from divrepro.core.frame_replay import FrameReplay
 from divrepro.core.nets import EnsembleMLP, seed_generators
 from divrepro.core.noisy import reset_noise
 from divrepro.core.replay import EnsembleReplay
 from divrepro.core.trainer import Trainer
-from divrepro.diversity import linear_schedule
 from divrepro.envs.atari import FRAME_SKIP, EpisodeTracker, as_batch, obs_shape
+from divrepro.runs import PROGRESS_COLUMNS
+
+# progress.csv of a DQN run: the common columns, then the diversity diagnostics
+DQN_COLUMNS = (*PROGRESS_COLUMNS[:-1], *DIAGNOSTIC_COLUMNS, PROGRESS_COLUMNS[-1])
 
 
 class VecEnv(Protocol):
@@ -57,11 +61,13 @@ class DQNTrainer(Trainer):
         self.cfg, self.learner = cfg, learner
         self.episodes = np.zeros(len(seeds), dtype=np.int64)
 
-    def epsilon(self, step: int) -> float:
+    columns = DQN_COLUMNS
+
+    def epsilon(self, step: int) -> np.ndarray:
+        """Each member's epsilon at ``step`` (E,): 0 for Noisy-DQN."""
         if self.cfg.noisy:
-            return 0.0
-        duration = int(self.cfg.exploration_fraction * self.cfg.total_steps)
-        return linear_schedule(step, self.cfg.eps_start, self.cfg.eps_final, duration)
+            return np.zeros(len(self.seeds))
+        return self.learner.schedules.epsilon(step)
 
     def collect(self, step: int) -> None:
         """Act once in every seed's env, store the transitions, log finished episodes."""
@@ -86,13 +92,14 @@ class DQNTrainer(Trainer):
                     epsilon: float, **extra: Any) -> None:
         cfg, learner = self.cfg, self.learner
         self.episodes[k] += 1
+        window = learner.window.pop(k) if cfg.diversity else {}
         self.rows[k].append({
             "step": step + 1, **extra, "episode": int(self.episodes[k]), "return": ret,
             "length": length, "success": success,
             "epsilon": None if cfg.noisy else round(epsilon, 6),
             "alpha": float(learner.alpha[k]) if cfg.diversity else None,
             "distance": float(learner.last_distance[k]) if cfg.diversity else None,
-            "wall_time": round(self.wall(), 3)})
+            **window, "wall_time": round(self.wall(), 3)})
 
     def shared_state(self) -> dict[str, Any]:
         return {"adam_steps": [t.clone() for t in self.learner.optimizer.steps]}
@@ -111,7 +118,7 @@ class VectorDQNTrainer(DQNTrainer):
 
     def __init__(self, cfg: DQNConfig, env: VecEnv, seeds: list[int],
                  encode: Callable[[np.ndarray], np.ndarray], obs_dim: int,
-                 n_actions: int) -> None:
+                 n_actions: int, members: list[DQNConfig] | None = None) -> None:
         n = len(seeds)
         if env.n != n:
             raise ValueError(f"env has {env.n} copies but {n} seeds were given")
@@ -119,7 +126,7 @@ class VectorDQNTrainer(DQNTrainer):
         gens = seed_generators(seeds, rng.INIT)
         learner = DQNLearner(
             cfg, n, lambda: EnsembleMLP(sizes, gens, noisy=cfg.noisy, sigma0=cfg.noisy_sigma0),
-            ensemble=True)
+            ensemble=True, members=members)
         super().__init__(cfg, seeds, learner)
         self.env, self.encode, self.n_actions = env, encode, n_actions
         self.replay = EnsembleReplay(n, cfg.buffer_size, obs_dim, n_actions)
@@ -143,9 +150,8 @@ class VectorDQNTrainer(DQNTrainer):
             learner.online.set_noise(torch.from_numpy(self._noise[:, 0]))
         q = learner.q_values(self.obs)
         actions = q.argmax(axis=1)
-        epsilon = 0.0
+        epsilon = self.epsilon(step)
         if not cfg.noisy:
-            epsilon = self.epsilon(step)
             explore = self.streams["epsilon"].next() < epsilon
             random_actions = (self.streams["action"].next() * self.n_actions).astype(np.int64)
             actions = np.where(explore, random_actions, actions)
@@ -157,7 +163,7 @@ class VectorDQNTrainer(DQNTrainer):
         done = terminated | truncated
         for k in np.flatnonzero(done):
             self.log_episode(k, step, float(self.ep_return[k]), int(self.ep_length[k]),
-                             int(bool(terminated[k]) and reward[k] >= 1.0), epsilon)
+                             int(bool(terminated[k]) and reward[k] >= 1.0), float(epsilon[k]))
         self.ep_return[done] = 0.0
         self.ep_length[done] = 0
 
@@ -196,8 +202,7 @@ class FrameDQNTrainer(DQNTrainer):
     """One seed on ``make_env()`` (ALE frames or CartPole); resumable, though a resumed run
     starts a fresh episode (the env's own state is not saved)."""
 
-    columns = ("step", "frames", "episode", "return", "length", "success", "epsilon", "alpha",
-               "distance", "wall_time")
+    columns = ("step", "frames", *DQN_COLUMNS[1:])
 
     def __init__(self, cfg: DQNConfig, make_env: Callable[[], gym.vector.VectorEnv],
                  seed: int, device: torch.device | str = "cpu") -> None:
@@ -229,7 +234,7 @@ class FrameDQNTrainer(DQNTrainer):
     def collect(self, step: int) -> None:
         cfg = self.cfg
         self.replay.add_state(self.obs[0], self.first)
-        eps = self.epsilon(step)
+        eps = float(self.epsilon(step)[0])
         explore = self.rng.random() < eps
         if explore and cfg.diversity is None:
             q = self.no_prior  # only Div-DQN reads Q' back: no forward pass on random steps

@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 from collections.abc import Callable
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Annotated
 
 import typer
@@ -14,24 +15,36 @@ from rich.table import Table
 from divrepro import __version__
 from divrepro.cli.bench import bench_app
 from divrepro.cli.common import (
+    check_checkpoint_every,
     console,
     gridworld_selection,
     named_selection,
     train_cells,
 )
-from divrepro.cli.sweep import sweep_app
+from divrepro.cli.options import (
+    ATARI_GAMES,
+    ATARI_METHODS,
+    GRID_CELLS,
+    MUJOCO_METHODS,
+    MUJOCO_TASKS,
+    named_cells,
+    run_options,
+)
+from divrepro.cli.sweep import replay_options, sweep_app
+from divrepro.cli.tune import tune_app
 from divrepro.core.errors import Interrupted, UserError
 from divrepro.runs import SeedOutcome
 
 app = typer.Typer(
     help="Reproduce Hong et al. (NeurIPS 2018), Diversity-Driven Exploration for Deep RL.",
-    no_args_is_help=True,
+    no_args_is_help=True, rich_markup_mode=None,
     add_completion=False,
     pretty_exceptions_enable=False,
 )
 
 app.add_typer(bench_app, name="bench")
 app.add_typer(sweep_app, name="sweep")
+app.add_typer(tune_app, name="tune")
 
 
 def version_callback(value: bool) -> None:
@@ -51,46 +64,30 @@ def root(
 
 
 @app.command()
+@run_options(5, 10_000)
+@GRID_CELLS
 def gridworld(
-    size: Annotated[list[int] | None, typer.Option(
-        help="Grid side length, repeatable. [default: 50, 100 and 200]")] = None,
-    reward: Annotated[str, typer.Option(help="sparse, deceptive or both.")] = "both",
-    method: Annotated[list[str] | None, typer.Option(
-        help="dqn, noisy-dqn, div-dqn or div-dqn-linear; repeatable. "
-             "[default: dqn, noisy-dqn, div-dqn]")] = None,
-    seeds: Annotated[int | None, typer.Option(
-        help="Run seeds 0..N-1. [default: 5]")] = None,
-    seed: Annotated[list[int] | None, typer.Option(
-        help="Run this seed; repeatable (instead of --seeds).")] = None,
-    budget: Annotated[str, typer.Option(help="Named budget: smoke or paper.")] = "paper",
-    steps: Annotated[int | None, typer.Option(
-        help="Env steps per seed; overrides the budget's.")] = None,
-    runs_dir: Annotated[Path, typer.Option(help="Where run directories go.")] = Path("runs"),
+    cells: SimpleNamespace,
+    run: SimpleNamespace,
     batch: Annotated[bool, typer.Option(
         help="Train the seeds of a cell together as one ensemble.")] = True,
-    checkpoint_every: Annotated[int, typer.Option(
-        help="Checkpoint every N env steps; a rerun resumes from the last one.")] = 10_000,
-    obs: Annotated[str, typer.Option(
-        help="Network input: scaled (coordinates in [-1, 1]) or raw (0..size-1; ablation).")
-    ] = "scaled",
 ) -> None:
     """Table 1 / Fig. 2: DQN, Noisy-DQN and Div-DQN on the huge gridworld (Sec. 4.2)."""
     from divrepro.paper import TABLE1
     from divrepro.sections.base import run_cell
     from divrepro.sections.gridworld import SECTION, parse_cell
 
-    if checkpoint_every < 1:
-        raise UserError(f"--checkpoint-every must be at least 1, got {checkpoint_every}")
-    cells, methods, seed_list, options = gridworld_selection(
-        size, reward, method, seeds, seed, budget, steps, runs_dir, obs)
+    check_checkpoint_every(run.checkpoint_every)
+    names, methods, seed_list, options = gridworld_selection(cells, run)
 
     def train(c: str, m: str, on_steps: Callable[[int], None],
               log: Callable[[str], None]) -> list[SeedOutcome]:
-        return run_cell(SECTION, runs_dir, c, m, seed_list, budget, steps, batch=batch,
-                        on_steps=on_steps, checkpoint_every=checkpoint_every, log=log, **options)
+        return run_cell(SECTION, run.runs_dir, c, m, seed_list, run.budget, run.steps,
+                        batch=batch, on_steps=on_steps, checkpoint_every=run.checkpoint_every,
+                        log=log, **options)
 
-    done = train_cells([(c, m) for c in cells for m in methods], len(seed_list),
-                       lambda c: SECTION.resolve_steps(budget, c, steps), train)
+    done = train_cells([(c, m) for c in names for m in methods], len(seed_list),
+                       lambda c: SECTION.resolve_steps(run.budget, c, run.steps), train)
     results = [(*parse_cell(c), m, out) for c, m, out in done]
 
     table = Table(title="Average return over the last ten episodes (mean over seeds)")
@@ -108,42 +105,38 @@ def gridworld(
 
 
 @app.command()
-def mujoco(
-    task: Annotated[list[str] | None, typer.Option(
-        help="HalfCheetah, Humanoid, Pusher, Thrower, Striker, SparseReacher or "
-             "SparseHalfCheetah; repeatable. [default: SparseHalfCheetah, SparseReacher]")] = None,
-    method: Annotated[list[str] | None, typer.Option(
-        help="ddpg-ou, ddpg-param, ddpg-div-linear or ddpg-div-dis; repeatable. "
-             "[default: all four]")] = None,
-    seeds: Annotated[int | None, typer.Option(help="Run seeds 0..N-1. [default: 3]")] = None,
-    seed: Annotated[list[int] | None, typer.Option(help="Explicit seed; repeatable.")] = None,
-    budget: Annotated[str, typer.Option(help="Named budget: smoke or paper.")] = "paper",
-    steps: Annotated[int | None, typer.Option(help="Env steps per seed (overrides).")] = None,
-    runs_dir: Annotated[Path, typer.Option(help="Where run directories go.")] = Path("runs"),
-    checkpoint_every: Annotated[int, typer.Option(
-        help="Checkpoint every N env steps; a rerun resumes from the last one.")] = 10_000,
-    device: Annotated[str, typer.Option(
-        help="Where the networks run: auto (CUDA if torch sees a GPU), cpu or cuda.")] = "auto",
-) -> None:
+@run_options(3, 10_000)
+@named_cells("--task", MUJOCO_TASKS, MUJOCO_METHODS, device="auto")
+def mujoco(cells: SimpleNamespace, run: SimpleNamespace) -> None:
     """Fig. 5: DDPG with OU noise, parameter noise and Div-DDPG on MuJoCo tasks (Sec. 4.4)."""
-    from divrepro.sections import mujoco as mj
+    train_named("mujoco", "--task", cells, run, "Average return over the last ten episodes",
+                "{:.2f}")
 
-    cells, seed_list = named_selection("mujoco", "--task", task, method, seeds, seed, budget,
-                                       steps, runs_dir, device)
-    table = Table(title="Average return over the last ten episodes")
-    for col in ("task", "method", "seeds", "mean last-10 return"):
-        table.add_column(col)
 
-    def train(t: str, m: str, on_steps: Callable[[int], None],
+def train_named(section_name: str, flag: str, cells: SimpleNamespace, run: SimpleNamespace,
+                title: str, fmt: str, **options: object) -> None:
+    """Train every (name, method) cell of a section whose cells are names; print last-10 means."""
+    from divrepro.sections import SECTIONS
+    from divrepro.sections.base import run_cell
+
+    section = SECTIONS[section_name]
+    check_checkpoint_every(run.checkpoint_every)
+    pairs, seed_list = named_selection(section_name, flag, cells, run, options)
+
+    def train(name: str, m: str, on_steps: Callable[[int], None],
               log: Callable[[str], None]) -> list[SeedOutcome]:
-        return mj.run_cell(runs_dir, t, m, seed_list, budget, steps, on_steps=on_steps,
-                           checkpoint_every=checkpoint_every, device=device, log=log)
+        return run_cell(section, run.runs_dir, name, m, seed_list, run.budget, run.steps,
+                        on_steps=on_steps, checkpoint_every=run.checkpoint_every,
+                        device=cells.device, log=log, **options)
 
-    per_seed = lambda t: mj.SECTION.resolve_steps(budget, t, steps)  # noqa: E731
-    for t, m, out in train_cells(cells, len(seed_list), per_seed, train):
+    table = Table(title=title)
+    for col in (flag.lstrip("-"), "method", "seeds", "mean last-10 return"):
+        table.add_column(col)
+    per_seed = lambda name: section.resolve_steps(run.budget, name, run.steps)  # noqa: E731
+    for name, m, out in train_cells(pairs, len(seed_list), per_seed, train):
         vals = [o.last10 for o in out if o.last10 is not None]
-        mean = f"{sum(vals) / len(vals):.2f}" if vals else "-"
-        table.add_row(t, m, str(len(vals)), mean)
+        mean = fmt.format(sum(vals) / len(vals)) if vals else "- (no episode ended)"
+        table.add_row(name, m, str(len(out)), mean)
     Console().print(table)
 
 
@@ -178,55 +171,19 @@ def export(
 
 
 @app.command()
+@run_options(3, 250_000, unit="agent")
+@named_cells("--game", ATARI_GAMES, ATARI_METHODS, device="auto")
 def atari(
-    game: Annotated[list[str] | None, typer.Option(
-        help="Freeway, Venture, MontezumaRevenge, Alien, Qbert, Frostbite, Enduro or BankHeist; "
-             "repeatable. [default: Freeway]")] = None,
-    method: Annotated[list[str] | None, typer.Option(
-        help="dqn, noisy-dqn, curiosity-dqn, div-dqn-linear, div-dqn-dis, a2c, noisy-a2c, "
-             "curiosity-a2c, div-a2c-pro or div-a2c-rea; repeatable. [default: div-dqn-dis]")
-    ] = None,
-    seeds: Annotated[int | None, typer.Option(help="Run seeds 0..N-1. [default: 3]")] = None,
-    seed: Annotated[list[int] | None, typer.Option(help="Explicit seed; repeatable.")] = None,
-    budget: Annotated[str, typer.Option(
-        help="Named budget: smoke (500 agent steps) or paper (10M agent steps = 40M frames)."
-    )] = "paper",
-    steps: Annotated[int | None, typer.Option(help="Agent steps per seed (overrides).")] = None,
-    device: Annotated[str, typer.Option(
-        help="Where the networks run: auto (CUDA if torch sees a GPU), cpu or cuda.")] = "auto",
+    cells: SimpleNamespace,
+    run: SimpleNamespace,
     replay_size: Annotated[int | None, typer.Option(
         help="DQN replay capacity in transitions (1M = about 7.1 GB). [default: 1,000,000]")
     ] = None,
-    runs_dir: Annotated[Path, typer.Option(help="Where run directories go.")] = Path("runs"),
-    checkpoint_every: Annotated[int, typer.Option(
-        help="Checkpoint every N agent steps; a rerun resumes from the last one.")] = 250_000,
 ) -> None:
     """Figs. 3 and 4: the DQN and A2C families on the Atari games (Sec. 4.3)."""
-    from divrepro.sections import atari as ar
-
-    if replay_size is not None and replay_size < 1_000:
-        raise UserError(f"--replay-size must be at least 1000, got {replay_size}")
-    if checkpoint_every < 1:
-        raise UserError(f"--checkpoint-every must be at least 1, got {checkpoint_every}")
-    options = {} if replay_size is None else {"replay_size": replay_size}
-    cells, seed_list = named_selection("atari", "--game", game, method, seeds, seed, budget,
-                                       steps, runs_dir, device, options)
-    table = Table(title="Average (unclipped) return over the last ten training episodes")
-    for col in ("game", "method", "seeds", "mean last-10 return"):
-        table.add_column(col)
-
-    def train(g: str, m: str, on_steps: Callable[[int], None],
-              log: Callable[[str], None]) -> list[SeedOutcome]:
-        return ar.run_cell(runs_dir, g, m, seed_list, budget, steps, on_steps=on_steps,
-                           checkpoint_every=checkpoint_every, device=device,
-                           replay_size=replay_size, log=log)
-
-    per_seed = ar.SECTION.resolve_steps(budget, "Freeway", steps)
-    for g, m, out in train_cells(cells, len(seed_list), lambda g: per_seed, train):
-        vals = [o.last10 for o in out if o.last10 is not None]
-        mean = f"{sum(vals) / len(vals):.1f}" if vals else "- (no episode ended)"
-        table.add_row(g, m, str(len(out)), mean)
-    Console().print(table)
+    train_named("atari", "--game", cells, run,
+                "Average (unclipped) return over the last ten training episodes", "{:.1f}",
+                **replay_options(replay_size))
 
 
 def main() -> None:

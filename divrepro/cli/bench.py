@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable
+from types import SimpleNamespace
 from typing import Annotated
 
 import typer
@@ -9,45 +11,63 @@ from rich.console import Console
 from rich.table import Table
 
 from divrepro.cli.common import choose, console
+from divrepro.cli.options import bench_options
 from divrepro.core.device import resolve_device
 from divrepro.core.errors import UserError
 
 bench_app = typer.Typer(help="Throughput benchmarks (env steps per second).",
-                        no_args_is_help=True)
+                        no_args_is_help=True, rich_markup_mode=None)
 
 
 @bench_app.command("gridworld")
+@bench_options(steps=3000, warmup=500, peer="DQN", methods="dqn, noisy-dqn, div-dqn",
+               seed_counts="1, 4, 8, 16")
 def bench_gridworld(
-    method: Annotated[list[str] | None, typer.Option(
-        help="Methods to time; repeatable. [default: dqn, noisy-dqn, div-dqn]")] = None,
-    seeds: Annotated[list[int] | None, typer.Option(
-        help="Seed counts to batch; repeatable. [default: 1, 4, 8, 16]")] = None,
+    timing: SimpleNamespace,
     size: Annotated[int, typer.Option(help="Grid side length.")] = 50,
-    steps: Annotated[int, typer.Option(help="Timed steps per measurement.")] = 3000,
-    warmup: Annotated[int, typer.Option(help="Untimed steps before learning starts.")] = 500,
-    sb3: Annotated[bool, typer.Option(
-        help="Also time Stable-Baselines3's DQN (needs the 'bench' extra).")] = True,
-    threads: Annotated[list[int] | None, typer.Option(
-        help="torch intra-op threads; repeatable. [default: 1]")] = None,
 ) -> None:
     """Env steps/s of each method batched over 1, 4, 8 and 16 seeds, beside SB3's DQN."""
     from divrepro.bench.gridworld import run_gridworld_bench
     from divrepro.sections.gridworld import METHODS, Gridworld
 
-    methods = choose("--method", method, METHODS, list(Gridworld.default_methods))
-    counts = seeds or [1, 4, 8, 16]
-    if min(counts) < 1 or size < 2 or steps < 1 or warmup < 32:
-        raise UserError("--seeds and --steps must be positive, --size >= 2, --warmup >= 32")
+    methods, counts = check_timing(timing, METHODS, list(Gridworld.default_methods), 32,
+                                   [1, 4, 8, 16])
+    if size < 2:
+        raise UserError(f"--size must be at least 2, got {size}")
     with console.status("timing (this trains for real)..."):
-        rows, machine = run_gridworld_bench(methods, counts, size, steps, warmup, sb3,
-                                            threads or [1])
-    print_bench("Gridworld training throughput", rows, machine)
-    if sb3 and not any(r.name.startswith("stable") for r in rows):
-        console.print("stable-baselines3 is not installed: pip install -e '.[bench]'")
+        rows, machine = run_gridworld_bench(methods, counts, size, timing.steps, timing.warmup,
+                                            timing.sb3, timing.threads)
+    print_bench("Gridworld training throughput", rows, machine, timing.sb3)
 
 
-def print_bench(title: str, rows: list, machine: dict[str, str]) -> None:
+def check_timing(timing: SimpleNamespace, allowed: Iterable[str], default: list[str],
+                 min_warmup: int, default_counts: list[int]) -> tuple[list[str], list[int]]:
+    """The methods and seed counts to time, after checking every bench option's range."""
+    methods = choose("--method", timing.method, allowed, default)
+    counts = getattr(timing, "seeds", None) or default_counts
+    timing.threads = timing.threads or [1]
+    if min(counts) < 1 or timing.steps < 1 or min(timing.threads) < 1:
+        raise UserError("--seeds, --steps and --threads must be positive")
+    if timing.warmup < min_warmup:
+        raise UserError(f"--warmup must be at least {min_warmup}, got {timing.warmup}")
+    return methods, counts
+
+
+def per_thread_count(threads: list[int], bench: Callable[[int], tuple[list, dict[str, str]]]
+                     ) -> tuple[list, dict[str, str]]:
+    """One bench per torch thread count, rows concatenated (the machine line is shared)."""
+    rows: list = []
+    machine: dict[str, str] = {}
+    for t in threads:
+        more, machine = bench(t)
+        rows += more
+    return rows, machine
+
+
+def print_bench(title: str, rows: list, machine: dict[str, str], sb3_asked: bool) -> None:
     """One table: each row's steps/s, and its ratio to its own 1-seed and to SB3's rate."""
+    if sb3_asked and not any(r.name.startswith("stable") for r in rows):
+        console.print("stable-baselines3 is not installed: pip install -e '.[bench]'")
     single = {(r.name, r.threads): r.total_steps_per_s for r in rows if r.seeds == 1}
     sb3 = {(r.name, r.threads): r.total_steps_per_s for r in rows if r.name.startswith("stable")}
     sb3_rate = {t: v for (_, t), v in sb3.items()}
@@ -69,52 +89,37 @@ def print_bench(title: str, rows: list, machine: dict[str, str]) -> None:
 
 
 @bench_app.command("mujoco")
-def bench_mujoco(
-    method: Annotated[list[str] | None, typer.Option(
-        help="DDPG methods to time; repeatable. [default: all four]")] = None,
-    seeds: Annotated[list[int] | None, typer.Option(
-        help="Seed counts to batch; repeatable. [default: 1, 3]")] = None,
-    steps: Annotated[int, typer.Option(help="Timed env steps per measurement.")] = 3000,
-    warmup: Annotated[int, typer.Option(help="Untimed steps before learning starts.")] = 1000,
-    sb3: Annotated[bool, typer.Option(
-        help="Also time Stable-Baselines3's DDPG (needs the 'bench' extra).")] = True,
-    threads: Annotated[int, typer.Option(help="torch intra-op threads.")] = 1,
-) -> None:
+@bench_options(steps=3000, warmup=1000, peer="DDPG", methods="all four DDPG methods",
+               seed_counts="1, 3")
+def bench_mujoco(timing: SimpleNamespace) -> None:
     """DDPG env steps/s on HalfCheetah-v5 for each method, beside SB3's DDPG (same nets, batch)."""
     from divrepro.algos.ddpg import METHODS
     from divrepro.bench.mujoco import run_mujoco_bench
 
-    methods = choose("--method", method, METHODS, list(METHODS))
-    counts = seeds or [1, 3]
-    if min(counts) < 1 or steps < 1 or warmup < 64 or threads < 1:
-        raise UserError("--seeds, --steps and --threads must be positive, --warmup >= 64")
+    methods, counts = check_timing(timing, METHODS, list(METHODS), 64, [1, 3])
     with console.status("timing (this trains for real)..."):
-        rows, machine = run_mujoco_bench(methods, counts, steps, warmup, sb3, threads)
-    print_bench("MuJoCo DDPG training throughput", rows, machine)
-    if sb3 and not any(r.name.startswith("stable") for r in rows):
-        console.print("stable-baselines3 is not installed: pip install -e '.[bench]'")
+        rows, machine = per_thread_count(timing.threads, lambda t: run_mujoco_bench(
+            methods, counts, timing.steps, timing.warmup, timing.sb3, t))
+    print_bench("MuJoCo DDPG training throughput", rows, machine, timing.sb3)
 
 
 @bench_app.command("atari")
+@bench_options(steps=2000, warmup=1000, peer="DQN and A2C",
+               methods="dqn, div-dqn-dis, a2c, div-a2c-pro")
 def bench_atari(
-    method: Annotated[list[str] | None, typer.Option(
-        help="Methods to time; repeatable. [default: dqn, div-dqn-dis, a2c, div-a2c-pro]")
-    ] = None,
-    steps: Annotated[int, typer.Option(help="Timed agent steps per measurement.")] = 2000,
-    warmup: Annotated[int, typer.Option(help="Untimed steps before learning starts.")] = 1000,
-    sb3: Annotated[bool, typer.Option(
-        help="Also time Stable-Baselines3's DQN and A2C (needs the 'bench' extra).")] = True,
+    timing: SimpleNamespace,
     device: Annotated[str, typer.Option(help="cpu, cuda or auto.")] = "cpu",
-    threads: Annotated[int, typer.Option(help="torch intra-op threads.")] = 1,
 ) -> None:
     """Agent steps/s on Freeway of the DQN and A2C learners, beside SB3's (same nets, ratio)."""
     from divrepro.bench.atari import run_atari_bench
     from divrepro.sections.atari import METHODS
 
-    methods = choose("--method", method, METHODS, ["dqn", "div-dqn-dis", "a2c", "div-a2c-pro"])
-    if steps < 80 or warmup < 64 or threads < 1:
-        raise UserError("--steps must be >= 80, --warmup >= 64, --threads >= 1")
+    if timing.steps < 80:
+        raise UserError(f"--steps must be at least 80, got {timing.steps}")
+    methods, _ = check_timing(timing, METHODS, ["dqn", "div-dqn-dis", "a2c", "div-a2c-pro"], 64,
+                              [1])
     dev = str(resolve_device(device))
     with console.status("timing (this trains for real)..."):
-        rows, machine = run_atari_bench(methods, steps, warmup, sb3, dev, threads)
-    print_bench("Atari training throughput (agent steps/s)", rows, machine)
+        rows, machine = per_thread_count(timing.threads, lambda t: run_atari_bench(
+            methods, timing.steps, timing.warmup, timing.sb3, dev, t))
+    print_bench("Atari training throughput (agent steps/s)", rows, machine, timing.sb3)

@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
-from pathlib import Path
-from typing import Annotated
+from types import SimpleNamespace
 
-import typer
 from rich.console import Console
 from rich.progress import (
     BarColumn,
@@ -22,22 +20,6 @@ from rich.text import Text
 
 from divrepro.core.errors import Interrupted, UserError
 from divrepro.runs import SeedOutcome
-
-# Options every sweep command takes (the ``divrepro sweep <section>`` commands share them).
-Seeds = Annotated[int | None, typer.Option(help="Run seeds 0..N-1. [default: the section's]")]
-Seed = Annotated[list[int] | None, typer.Option(help="Explicit seed; repeatable.")]
-Budget = Annotated[str, typer.Option(help="Named budget: smoke or paper.")]
-Steps = Annotated[int | None, typer.Option(help="Env (agent) steps per seed (overrides).")]
-SharedRunsDir = Annotated[Path, typer.Option(help="Shared runs directory.")]
-Workers = Annotated[int, typer.Option(help="Cells trained at once.")]
-Launcher = Annotated[str, typer.Option(help="local (process pool) or ray.")]
-Address = Annotated[str | None, typer.Option(
-    help="Ray cluster address (ray launcher); default: start a local cluster.")]
-CpusPerTask = Annotated[float, typer.Option(help="Ray CPUs per cell.")]
-GpusPerTask = Annotated[float, typer.Option(help="Ray GPUs per cell.")]
-CheckpointEvery = Annotated[int, typer.Option(help="Checkpoint every N env (agent) steps.")]
-Device = Annotated[str, typer.Option(
-    help="Networks on: cpu, cuda or auto (CUDA if torch sees a GPU).")]
 
 console = Console(stderr=True)
 
@@ -78,6 +60,11 @@ def check_budget(budget: str) -> None:
     from divrepro.sections.base import check_budget as check
 
     check(budget)
+
+
+def check_checkpoint_every(every: int) -> None:
+    if every < 1:
+        raise UserError(f"--checkpoint-every must be at least 1, got {every}")
 
 
 def check_steps(steps: int | None) -> None:
@@ -128,46 +115,45 @@ def resolve_seeds(seeds: int | None, seed: list[int] | None, default: int) -> li
 
 
 def gridworld_selection(
-    size: list[int] | None, reward: str, method: list[str] | None, seeds: int | None,
-    seed: list[int] | None, budget: str, steps: int | None, runs_dir: Path,
-    obs: str = "scaled",
+    cells: SimpleNamespace, run: SimpleNamespace,
 ) -> tuple[list[str], list[str], list[int], dict[str, str]]:
-    """Validate the gridworld filters; refuse conflicting run directories before any training.
+    """Validate the gridworld filters (options.GRID_CELLS, options.run_options); refuse
+    conflicting run directories before any training.
 
     Returns (cells, methods, seeds, options).
     """
     from divrepro.sections.gridworld import OBS_ENCODINGS, SECTION
 
-    cells = SECTION.select(size, reward)
-    methods = choose("--method", method, SECTION.methods, list(SECTION.default_methods))
-    check_budget(budget)
-    check_steps(steps)
-    if obs not in OBS_ENCODINGS:
-        raise UserError(f"unknown --obs {obs!r}; choose scaled or raw")
-    seed_list = resolve_seeds(seeds, seed, SECTION.default_seeds)
-    options = {"obs": obs} if obs != "scaled" else {}
-    SECTION.check_runs(runs_dir, [(c, m) for c in cells for m in methods], seed_list, budget,
-                       steps, **options)
-    return cells, methods, seed_list, options
+    names = SECTION.select(cells.size, cells.reward)
+    methods = choose("--method", cells.method, SECTION.methods, list(SECTION.default_methods))
+    check_budget(run.budget)
+    check_steps(run.steps)
+    if cells.obs not in OBS_ENCODINGS:
+        raise UserError(f"unknown --obs {cells.obs!r}; choose scaled or raw")
+    seed_list = resolve_seeds(run.seeds, run.seed, SECTION.default_seeds)
+    options = {"obs": cells.obs} if cells.obs != "scaled" else {}
+    SECTION.check_runs(run.runs_dir, [(c, m) for c in names for m in methods], seed_list,
+                       run.budget, run.steps, **options)
+    return names, methods, seed_list, options
 
 
 def named_selection(
-    section_name: str, flag: str, given: list[str] | None, method: list[str] | None,
-    seeds: int | None, seed: list[int] | None, budget: str, steps: int | None,
-    runs_dir: Path, device: str, options: dict[str, object] | None = None,
+    section_name: str, flag: str, cells: SimpleNamespace, run: SimpleNamespace,
+    options: dict[str, object] | None = None,
 ) -> tuple[list[tuple[str, str]], list[int]]:
-    """Validate the filters of a section whose cells are names (MuJoCo tasks, Atari games)."""
+    """Validate the filters of a section whose cells are names (MuJoCo tasks, Atari games):
+    ``cells`` from options.named_cells, ``run`` from options.run_options."""
     from divrepro.core.device import resolve_device
     from divrepro.sections import SECTIONS
 
     section = SECTIONS[section_name]
-    names = choose(flag, given, section.cell_names,  # type: ignore[attr-defined]
+    names = choose(flag, cells.names, section.cell_names,  # type: ignore[attr-defined]
                    list(section.default_cells))  # type: ignore[attr-defined]
-    methods = choose("--method", method, section.methods, list(section.default_methods))
-    check_budget(budget)
-    check_steps(steps)
-    seed_list = resolve_seeds(seeds, seed, section.default_seeds)
-    resolve_device(device)
-    cells = [(c, m) for c in names for m in methods]
-    section.check_runs(runs_dir, cells, seed_list, budget, steps, **(options or {}))
-    return cells, seed_list
+    methods = choose("--method", cells.method, section.methods, list(section.default_methods))
+    check_budget(run.budget)
+    check_steps(run.steps)
+    seed_list = resolve_seeds(run.seeds, run.seed, section.default_seeds)
+    resolve_device(cells.device)
+    pairs = [(c, m) for c in names for m in methods]
+    section.check_runs(run.runs_dir, pairs, seed_list, run.budget, run.steps, **(options or {}))
+    return pairs, seed_list

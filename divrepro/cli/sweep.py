@@ -2,140 +2,105 @@
 
 from __future__ import annotations
 
-from pathlib import Path
+from types import SimpleNamespace
 from typing import Annotated
 
 import typer
 
 from divrepro.cli.common import (
-    Address,
-    Budget,
-    CheckpointEvery,
-    CpusPerTask,
-    Device,
-    GpusPerTask,
-    Launcher,
-    Seed,
-    Seeds,
-    SharedRunsDir,
-    Steps,
-    Workers,
+    check_checkpoint_every,
     console,
     gridworld_selection,
     make_progress,
     named_selection,
 )
+from divrepro.cli.options import (
+    ATARI_GAMES,
+    ATARI_METHODS,
+    GRID_CELLS,
+    LAUNCH,
+    MUJOCO_METHODS,
+    MUJOCO_TASKS,
+    named_cells,
+    run_options,
+)
 from divrepro.core.errors import UserError
 
 sweep_app = typer.Typer(help="Run a whole section's grid: resumable, locked, parallel.",
-                        no_args_is_help=True)
+                        no_args_is_help=True, rich_markup_mode=None)
+SHARED = "Shared runs directory."
 
 
 @sweep_app.command("gridworld")
-def sweep_gridworld(
-    size: Annotated[list[int] | None, typer.Option(
-        help="Grid side length, repeatable. [default: 50, 100 and 200]")] = None,
-    reward: Annotated[str, typer.Option(help="sparse, deceptive or both.")] = "both",
-    method: Annotated[list[str] | None, typer.Option(
-        help="Repeatable. [default: dqn, noisy-dqn, div-dqn]")] = None,
-    seeds: Seeds = None,
-    seed: Seed = None,
-    budget: Budget = "paper",
-    steps: Steps = None,
-    runs_dir: SharedRunsDir = Path("runs"),
-    workers: Workers = 2,
-    launcher: Launcher = "local",
-    address: Address = None,
-    cpus_per_task: CpusPerTask = 1.0,
-    gpus_per_task: GpusPerTask = 0.0,
-    checkpoint_every: CheckpointEvery = 10_000,
-) -> None:
+@LAUNCH
+@run_options(5, 10_000, runs_help=SHARED)
+@GRID_CELLS
+def sweep_gridworld(cells: SimpleNamespace, run: SimpleNamespace,
+                    launch: SimpleNamespace) -> None:
     """Every cell of Table 1: finished runs skipped, partial ones resumed, in parallel."""
     from divrepro.runs.sweep import section_tasks
 
-    check_sweep_args(launcher, workers, checkpoint_every)
-    cells, methods, seed_list, options = gridworld_selection(
-        size, reward, method, seeds, seed, budget, steps, runs_dir)
-    tasks = section_tasks("gridworld", [(c, m) for c in cells for m in methods], seed_list,
-                          budget, steps, runs_dir.resolve(), checkpoint_every, options=options)
-
-    run_sweep("gridworld", tasks, launcher, address, workers, cpus_per_task, gpus_per_task)
+    check_sweep_args(launch, run.checkpoint_every)
+    names, methods, seed_list, options = gridworld_selection(cells, run)
+    tasks = section_tasks("gridworld", [(c, m) for c in names for m in methods], seed_list,
+                          run.budget, run.steps, run.runs_dir.resolve(), run.checkpoint_every,
+                          options=options)
+    run_sweep("gridworld", tasks, launch)
 
 
 @sweep_app.command("mujoco")
-def sweep_mujoco(
-    task: Annotated[list[str] | None, typer.Option(
-        help="Repeatable. [default: SparseHalfCheetah, SparseReacher]")] = None,
-    method: Annotated[list[str] | None, typer.Option(
-        help="Repeatable. [default: all four DDPG methods]")] = None,
-    seeds: Seeds = None,
-    seed: Seed = None,
-    budget: Budget = "paper",
-    steps: Steps = None,
-    runs_dir: SharedRunsDir = Path("runs"),
-    workers: Workers = 2,
-    launcher: Launcher = "local",
-    address: Address = None,
-    cpus_per_task: CpusPerTask = 1.0,
-    gpus_per_task: GpusPerTask = 0.0,
-    checkpoint_every: CheckpointEvery = 10_000,
-    device: Device = "cpu",
-) -> None:
+@LAUNCH
+@run_options(3, 10_000, runs_help=SHARED)
+@named_cells("--task", MUJOCO_TASKS, MUJOCO_METHODS, device="cpu")
+def sweep_mujoco(cells: SimpleNamespace, run: SimpleNamespace, launch: SimpleNamespace) -> None:
     """Every (task, method) cell of Fig. 5 that exists: skipped, resumed or trained."""
     from divrepro.runs.sweep import section_tasks
 
-    check_sweep_args(launcher, workers, checkpoint_every)
-    cells, seed_list = named_selection("mujoco", "--task", task, method, seeds, seed, budget,
-                                       steps, runs_dir, device)
-    run_sweep("mujoco", section_tasks("mujoco", cells, seed_list, budget, steps,
-                                      runs_dir.resolve(), checkpoint_every, device),
-              launcher, address, workers, cpus_per_task, gpus_per_task)
+    check_sweep_args(launch, run.checkpoint_every)
+    pairs, seed_list = named_selection("mujoco", "--task", cells, run)
+    run_sweep("mujoco", section_tasks("mujoco", pairs, seed_list, run.budget, run.steps,
+                                      run.runs_dir.resolve(), run.checkpoint_every, cells.device),
+              launch)
 
 
 @sweep_app.command("atari")
+@LAUNCH
+@run_options(3, 250_000, unit="agent", runs_help=SHARED)
+@named_cells("--game", ATARI_GAMES, ATARI_METHODS, device="cpu")
 def sweep_atari(
-    game: Annotated[list[str] | None, typer.Option(
-        help="Repeatable, as `divrepro atari`. [default: Freeway]")] = None,
-    method: Annotated[list[str] | None, typer.Option(
-        help="Repeatable, as `divrepro atari`. [default: div-dqn-dis]")] = None,
-    seeds: Seeds = None,
-    seed: Seed = None,
-    budget: Budget = "paper",
-    steps: Steps = None,
+    cells: SimpleNamespace,
+    run: SimpleNamespace,
+    launch: SimpleNamespace,
     replay_size: Annotated[int | None, typer.Option(
         help="DQN replay capacity in transitions. [default: 1,000,000]")] = None,
-    runs_dir: SharedRunsDir = Path("runs"),
-    workers: Workers = 2,
-    launcher: Launcher = "local",
-    address: Address = None,
-    cpus_per_task: CpusPerTask = 1.0,
-    gpus_per_task: GpusPerTask = 0.0,
-    checkpoint_every: CheckpointEvery = 250_000,
-    device: Device = "cpu",
 ) -> None:
     """Every (game, method) cell of Figs. 3-4 asked for: skipped, resumed or trained."""
     from divrepro.runs.sweep import section_tasks
 
+    check_sweep_args(launch, run.checkpoint_every)
+    options = replay_options(replay_size)
+    pairs, seed_list = named_selection("atari", "--game", cells, run, options)
+    run_sweep("atari", section_tasks("atari", pairs, seed_list, run.budget, run.steps,
+                                     run.runs_dir.resolve(), run.checkpoint_every, cells.device,
+                                     options), launch)
+
+
+def replay_options(replay_size: int | None) -> dict[str, int]:
+    """``divrepro atari``'s --replay-size as a cell option (none when left at the default)."""
     if replay_size is not None and replay_size < 1_000:
         raise UserError(f"--replay-size must be at least 1000, got {replay_size}")
-    check_sweep_args(launcher, workers, checkpoint_every)
-    options = {} if replay_size is None else {"replay_size": replay_size}
-    cells, seed_list = named_selection("atari", "--game", game, method, seeds, seed, budget,
-                                       steps, runs_dir, device, options)
-    run_sweep("atari", section_tasks("atari", cells, seed_list, budget, steps,
-                                     runs_dir.resolve(), checkpoint_every, device, options),
-              launcher, address, workers, cpus_per_task, gpus_per_task)
+    return {} if replay_size is None else {"replay_size": replay_size}
 
 
-def check_sweep_args(launcher: str, workers: int, checkpoint_every: int) -> None:
-    if launcher not in ("local", "ray"):
-        raise UserError(f"unknown --launcher {launcher!r}; choose local or ray")
-    if workers < 1 or checkpoint_every < 1:
-        raise UserError("--workers and --checkpoint-every must be at least 1")
+def check_sweep_args(launch: SimpleNamespace, checkpoint_every: int) -> None:
+    if launch.launcher not in ("local", "ray"):
+        raise UserError(f"unknown --launcher {launch.launcher!r}; choose local or ray")
+    check_checkpoint_every(checkpoint_every)
+    if launch.workers < 1:
+        raise UserError(f"--workers must be at least 1, got {launch.workers}")
 
 
-def run_sweep(section: str, tasks: list, launcher: str, address: str | None, workers: int,
-              cpus_per_task: float, gpus_per_task: float) -> None:
+def run_sweep(section: str, tasks: list, launch: SimpleNamespace) -> None:
     """One overall progress bar over every cell's env steps; a line per finished cell."""
     from divrepro.runs.sweep import run_local, run_ray
 
@@ -159,10 +124,11 @@ def run_sweep(section: str, tasks: list, launcher: str, address: str | None, wor
                 progress.console.print(f"waiting for cells another process holds: {payload}")
             progress.update(bar, completed=sum(per_task.values()))
 
-        if launcher == "local":
-            results = run_local(tasks, workers, report)
+        if launch.launcher == "local":
+            results = run_local(tasks, launch.workers, report)
         else:
-            results = run_ray(tasks, address, workers, cpus_per_task, gpus_per_task, report)
+            results = run_ray(tasks, launch.address, launch.workers, launch.cpus_per_task,
+                              launch.gpus_per_task, report)
     trained = sum(s == "trained" for r in results for _, s, _ in r["outcomes"])
     skipped = sum(s == "skipped" for r in results for _, s, _ in r["outcomes"])
     console.print(f"sweep finished: {trained} runs trained, {skipped} already finished")

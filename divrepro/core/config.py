@@ -9,7 +9,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from divrepro.diversity import scheduled_alpha
+from divrepro.diversity import ALPHA_RULES, scheduled_alpha
 
 
 @dataclass(frozen=True)
@@ -17,15 +17,25 @@ class DiversityConfig:
     """The diversity term's settings (Sec. 3.3-3.4): alpha's start and bounds, Eq. (8)'s delta,
     the clip constant c, and the linear schedule's length as a fraction of the budget.
 
-    Which rule a method uses (Eq. 8 ``distance`` or ``linear``) is the method's, not a setting.
+    ``rule`` is alpha's schedule: ``distance`` (Eq. 8), ``linear`` or ``fixed`` (alpha_init
+    throughout); empty means the method's own (``div-dqn``: Eq. 8, ``div-dqn-linear``: linear),
+    so a tuning grid can try every rule on one method.
     """
 
+    rule: str = ""
     alpha_init: float = 1.0
     alpha_min: float = 1e-3
     alpha_max: float = 100.0
     delta: float = 1e-5
     clip_c: float = 1e-3
     decay_fraction: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.rule not in ("", *ALPHA_RULES):
+            raise ValueError(f"unknown alpha rule {self.rule!r}; choose from "
+                             f"{', '.join(ALPHA_RULES)}")
+        if self.clip_c <= 0 or not 0 < self.alpha_min <= self.alpha_max:
+            raise ValueError("need clip_c > 0 and 0 < alpha_min <= alpha_max")
 
     def next_alpha(self, rule: str, alpha: np.ndarray, mean_distance: np.ndarray, step: int,
                    total_steps: int) -> np.ndarray:
@@ -53,8 +63,10 @@ class MethodConfig:
 
     @property
     def diversity(self) -> str | None:
-        """The alpha rule of this method (``distance`` or ``linear``), or None for a baseline."""
-        return self.diversity_rules.get(self.method)  # type: ignore[attr-defined]
+        """The alpha rule of this method (``distance``, ``linear`` or ``fixed``: ``div.rule`` if
+        set, else the method's own), or None for a baseline."""
+        own = self.diversity_rules.get(self.method)  # type: ignore[attr-defined]
+        return None if own is None else (self.div.rule or own)  # type: ignore[attr-defined]
 
     def initial_alpha(self, n: int) -> np.ndarray:
         """alpha_0 for each of ``n`` seeds (0 for a method without the diversity term)."""

@@ -8,9 +8,9 @@ Why ``min_block``: the fused CPU kernel updates a tensor in SIMD blocks and its 
 elements in a scalar tail, and the two paths can round differently. An ensemble's 4-wide
 output bias is 20 floats for 5 seeds (seeds 0-3 in the vector body, seed 4 in the tail) but
 4 floats for a lone seed (all tail), so a lone seed drifted from its row in a batched cell
-after a few dozen updates. Tensors smaller than ``min_block`` floats are updated inside a
-zero-padded buffer of that size, so a lone seed takes the vector body as seeds 0-3 of a
-5-seed batch do. (Seed 4 of a 5-seed batch stays in the tail: see REPRODUCE.md.)
+after a few dozen updates. Every tensor whose length is not a multiple of ``min_block`` floats
+is updated inside a zero-padded buffer of the next multiple, so every element of every member
+takes the vector body: member k of any ensemble updates exactly as it would alone.
 """
 
 from __future__ import annotations
@@ -29,8 +29,8 @@ class LeanAdam:
                  min_block: int = 1) -> None:
         self.params = list(params)
         self.lr, self.eps = lr, eps
-        # the padded length each parameter is updated in (its own length if big enough)
-        self.lengths = [max(p.numel(), min_block) for p in self.params]
+        # the padded length each parameter is updated in: the next multiple of min_block
+        self.lengths = [-(-p.numel() // min_block) * min_block for p in self.params]
         self.small = [i for i, p in enumerate(self.params) if self.lengths[i] != p.numel()]
         self.exp_avgs = [torch.zeros_like(p) for p in self.params]
         self.exp_avg_sqs = [torch.zeros_like(p) for p in self.params]

@@ -20,25 +20,37 @@ CHEETAH_THRESHOLD = 15.0
 REACHER_THRESHOLD = 0.05
 
 
-class SparseHalfCheetahEnv(HalfCheetahEnv):
+class SparseReward:
+    """Mixin for a MuJoCo env: the dense reward becomes 1 when ``reached(info)``, else 0.
+
+    ``reached`` also records the measured quantity in ``info`` (the run logs it).
+    """
+
+    def __init__(self, threshold: float, **kwargs: Any) -> None:
+        super().__init__(**kwargs)  # type: ignore[call-arg]
+        self.threshold = threshold
+
+    def reached(self, info: dict[str, Any]) -> bool:
+        raise NotImplementedError
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        obs, _dense, terminated, truncated, info = super().step(action)  # type: ignore[misc]
+        return obs, float(self.reached(info)), terminated, truncated, info
+
+
+class SparseHalfCheetahEnv(SparseReward, HalfCheetahEnv):
     def __init__(self, threshold: float = CHEETAH_THRESHOLD, **kwargs: Any) -> None:
-        super().__init__(**kwargs)
-        self.threshold = threshold
+        super().__init__(threshold, **kwargs)
 
-    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        obs, _dense, terminated, truncated, info = super().step(action)
-        progress = float(self.data.qpos[0] - self.init_qpos[0])
-        info["forward_distance"] = progress
-        return obs, float(progress > self.threshold), terminated, truncated, info
+    def reached(self, info: dict[str, Any]) -> bool:
+        info["forward_distance"] = float(self.data.qpos[0] - self.init_qpos[0])
+        return info["forward_distance"] > self.threshold
 
 
-class SparseReacherEnv(ReacherEnv):
+class SparseReacherEnv(SparseReward, ReacherEnv):
     def __init__(self, threshold: float = REACHER_THRESHOLD, **kwargs: Any) -> None:
-        super().__init__(**kwargs)
-        self.threshold = threshold
+        super().__init__(threshold, **kwargs)
 
-    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        obs, _dense, terminated, truncated, info = super().step(action)
-        distance = float(-info["reward_dist"])
-        info["distance"] = distance
-        return obs, float(distance < self.threshold), terminated, truncated, info
+    def reached(self, info: dict[str, Any]) -> bool:
+        info["distance"] = float(-info["reward_dist"])
+        return info["distance"] < self.threshold

@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import html
+from collections.abc import Callable
 from pathlib import Path
+
+import pandas as pd
 
 from divrepro.core.errors import UserError
 from divrepro.report import figures, scores
-from divrepro.report.claims import claim_frame, claims_markdown, verdict_frame
+from divrepro.report.claims import claim_frame, claims_markdown, readings, verdict_frame
 from divrepro.report.load import find_runs
 from divrepro.report.table1 import table1_frame, table1_latex, table1_markdown
 from divrepro.runs import atomic_write_text
@@ -51,6 +54,12 @@ def _md_table_to_html(md: str) -> str:
     return "\n".join(parts)
 
 
+def per_reading(runs: list, frame: Callable[[list, str], pd.DataFrame]) -> pd.DataFrame:
+    """``frame(runs, reading)`` for every gridworld input reading, stacked with a column."""
+    return pd.concat([frame(runs, r).assign(reading=r) for r in readings(runs)],
+                     ignore_index=True)
+
+
 def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True) -> list[Path]:
     """Read every finished run below ``runs_dir`` and write the report into ``out``.
 
@@ -72,10 +81,10 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True) -> 
 
     claims = claims_markdown(runs)
     for name, text in (("claims.md", claims),
-                       ("verdicts.csv", verdict_frame(runs).to_csv(index=False,
-                                                                   float_format="%.4f")),
-                       ("claims.csv", claim_frame(runs).to_csv(index=False,
-                                                               float_format="%.4f"))):
+                       ("verdicts.csv", per_reading(runs, verdict_frame).to_csv(
+                           index=False, float_format="%.4f")),
+                       ("claims.csv", per_reading(runs, claim_frame).to_csv(
+                           index=False, float_format="%.4f"))):
         atomic_write_text(tables_dir / name, text)
         written.append(tables_dir / name)
 

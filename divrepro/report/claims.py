@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from divrepro.activity import INACTIVE, cell_activity
 from divrepro.paper import TABLE1
 from divrepro.report.load import Run
 from divrepro.stats import bootstrap_ci, bootstrap_diff_ci, permutation_test
@@ -22,15 +23,32 @@ from divrepro.stats import bootstrap_ci, bootstrap_diff_ci, permutation_test
 TOLERANCE = 0.1
 
 
-def seed_values(runs: list[Run]) -> dict[tuple[str, int, str], np.ndarray]:
-    """Each seed's last-ten-episode average per (reward, size, method) cell."""
-    out: dict[tuple[str, int, str], list[float]] = {}
+def _cells(runs: list[Run], reading: str) -> dict[tuple[str, int, str], list[Run]]:
+    out: dict[tuple[str, int, str], list[Run]] = {}
     for run in runs:
-        if run.section != "gridworld" or run.progress.empty:
+        if run.section != "gridworld" or run.progress.empty or run.reading != reading:
             continue
         key = (run.spec["env"]["reward"], int(run.spec["env"]["size"]), run.method)
-        out.setdefault(key, []).append(float(run.progress["return"].to_numpy()[-10:].mean()))
-    return {k: np.array(v) for k, v in out.items()}
+        out.setdefault(key, []).append(run)
+    return out
+
+
+def seed_values(runs: list[Run], reading: str = "scaled"
+                ) -> dict[tuple[str, int, str], np.ndarray]:
+    """Each seed's last-ten-episode average per (reward, size, method) cell of one reading."""
+    return {k: np.array([float(r.progress["return"].to_numpy()[-10:].mean()) for r in rs])
+            for k, rs in _cells(runs, reading).items()}
+
+
+def cell_active(runs: list[Run], reading: str = "scaled"
+                ) -> dict[tuple[str, int, str], bool | None]:
+    """Per cell: whether its diversity term was active (activity.py); None for a baseline."""
+    return {k: cell_activity([r.active_share() for r in rs])[1]
+            for k, rs in _cells(runs, reading).items()}
+
+
+def readings(runs: list[Run]) -> list[str]:
+    return sorted({r.reading for r in runs if r.section == "gridworld"}) or ["scaled"]
 
 
 def verdict(
@@ -49,8 +67,9 @@ def verdict(
     return "not"
 
 
-def verdict_frame(runs: list[Run]) -> pd.DataFrame:
-    values = seed_values(runs)
+def verdict_frame(runs: list[Run], reading: str = "scaled") -> pd.DataFrame:
+    values = seed_values(runs, reading)
+    active = cell_active(runs, reading)
     rows = []
     for (reward, size, method), paper in TABLE1.items():
         ours = values.get((reward, size, method))
@@ -65,13 +84,16 @@ def verdict_frame(runs: list[Run]) -> pd.DataFrame:
         lo, hi = bootstrap_ci(ours)
         rows.append({"reward": reward, "size": size, "method": method, "n_seeds": len(ours),
                      "ours": ours.mean(), "ci_lo": lo, "ci_hi": hi, "paper": paper,
-                     "verdict": verdict(ours, paper, col_ours, col_paper, method)})
+                     "verdict": (INACTIVE if active.get((reward, size, method)) is False
+                                 else verdict(ours, paper, col_ours, col_paper, method))})
     return pd.DataFrame(rows)
 
 
-def claim_frame(runs: list[Run]) -> pd.DataFrame:
-    """Div-DQN minus each baseline, per cell: difference, 95% bootstrap CI, permutation p."""
-    values = seed_values(runs)
+def claim_frame(runs: list[Run], reading: str = "scaled") -> pd.DataFrame:
+    """Div-DQN minus each baseline, per cell: difference, 95% bootstrap CI, permutation p, and
+    whether the Div-DQN cell was active (only active cells test the method)."""
+    values = seed_values(runs, reading)
+    active = cell_active(runs, reading)
     rows = []
     for (reward, size, method) in sorted(values):
         if method != "div-dqn":
@@ -85,19 +107,24 @@ def claim_frame(runs: list[Run]) -> pd.DataFrame:
             rows.append({"reward": reward, "size": size, "baseline": base,
                          "div_mean": div.mean(), "baseline_mean": other.mean(),
                          "diff": div.mean() - other.mean(), "ci_lo": lo, "ci_hi": hi,
-                         "p_one_sided": permutation_test(div, other)})
+                         "p_one_sided": permutation_test(div, other),
+                         "div_active": active.get((reward, size, method))})
     return pd.DataFrame(rows)
 
 
-def pooled_sparse_p(runs: list[Run], baseline: str, n_perm: int = 20_000) -> float | None:
-    """Stratified permutation test over the sparse cells: labels are permuted within each size.
+def pooled_sparse_p(runs: list[Run], baseline: str, n_perm: int = 20_000,
+                    reading: str = "scaled") -> float | None:
+    """Stratified permutation test over the sparse cells whose Div-DQN term was active:
+    labels are permuted within each size.
 
     Statistic: the sum over sizes of mean(Div-DQN) - mean(baseline). One-sided p-value.
     """
-    values = seed_values(runs)
+    values = seed_values(runs, reading)
+    active = cell_active(runs, reading)
     strata = [(values[("sparse", s, "div-dqn")], values[("sparse", s, baseline)])
               for s in sorted({k[1] for k in values if k[0] == "sparse"})
-              if ("sparse", s, "div-dqn") in values and ("sparse", s, baseline) in values]
+              if ("sparse", s, "div-dqn") in values and ("sparse", s, baseline) in values
+              and active.get(("sparse", s, "div-dqn")) is not False]
     if not strata:
         return None
     rng = np.random.default_rng(0)
@@ -113,28 +140,34 @@ def pooled_sparse_p(runs: list[Run], baseline: str, n_perm: int = 20_000) -> flo
 
 
 def claims_markdown(runs: list[Run]) -> str:
-    v = verdict_frame(runs)
-    c = claim_frame(runs)
     out = ["# Table 1 verdicts and the central claim", "",
            "Verdict rules (fixed in advance): *reproduced* if |ours - paper| <= 0.1 or the "
            "paper's value is inside our 95% bootstrap CI over seeds; *partly* if not, but the "
            "paper's ordering holds (Div-DQN best in its column, or a baseline not above "
-           "Div-DQN); *not* otherwise.", "",
-           "| reward | size | method | seeds | ours (95% CI) | paper | verdict |",
-           "|---|---|---|---|---|---|---|"]
-    for _, r in v.iterrows():
-        ours = "-" if r.n_seeds == 0 else f"{r.ours:.3f} ({r.ci_lo:.3f}, {r.ci_hi:.3f})"
-        out.append(f"| {r.reward} | {r['size']} | {r.method} | {r.n_seeds} | {ours} | "
-                   f"{r.paper:.3f} | {r.verdict} |")
-    out += ["", "## Div-DQN minus baseline (last-ten-episode average)", "",
-            "| reward | size | baseline | Div-DQN | baseline | difference (95% CI) | "
-            "one-sided permutation p |", "|---|---|---|---|---|---|---|"]
-    for _, r in c.iterrows():
-        out.append(f"| {r.reward} | {r['size']} | {r.baseline} | {r.div_mean:.3f} | "
-                   f"{r.baseline_mean:.3f} | {r['diff']:+.3f} ({r.ci_lo:+.3f}, {r.ci_hi:+.3f}) | "
-                   f"{r.p_one_sided:.3f} |")
-    out += ["", "Pooled over the sparse grids (stratified permutation test, one-sided):"]
-    for base in ("dqn", "noisy-dqn"):
-        p = pooled_sparse_p(runs, base)
-        out.append(f"- Div-DQN > {base}: p = {'-' if p is None else f'{p:.4f}'}")
+           "Div-DQN); *not* otherwise. A Div-DQN cell whose diversity term was inactive "
+           f"(activity.py) gets '{INACTIVE}' instead, and stays out of the pooled test.", ""]
+    for reading in readings(runs):
+        v = verdict_frame(runs, reading)
+        c = claim_frame(runs, reading)
+        out += [f"## {reading} input", "",
+                "| reward | size | method | seeds | ours (95% CI) | paper | verdict |",
+                "|---|---|---|---|---|---|---|"]
+        for _, r in v.iterrows():
+            ours = "-" if r.n_seeds == 0 else f"{r.ours:.3f} ({r.ci_lo:.3f}, {r.ci_hi:.3f})"
+            out.append(f"| {r.reward} | {r['size']} | {r.method} | {r.n_seeds} | {ours} | "
+                       f"{r.paper:.3f} | {r.verdict} |")
+        out += ["", f"### Div-DQN minus baseline ({reading} input)", "",
+                "| reward | size | baseline | Div-DQN | baseline | difference (95% CI) | "
+                "one-sided permutation p | Div-DQN term |", "|---|---|---|---|---|---|---|---|"]
+        for _, r in c.iterrows():
+            term = {True: "active", False: "inactive"}.get(r.div_active, "no diagnostics")
+            out.append(f"| {r.reward} | {r['size']} | {r.baseline} | {r.div_mean:.3f} | "
+                       f"{r.baseline_mean:.3f} | {r['diff']:+.3f} ({r.ci_lo:+.3f}, "
+                       f"{r.ci_hi:+.3f}) | {r.p_one_sided:.3f} | {term} |")
+        out += ["", "Pooled over the sparse grids with an active Div-DQN term (stratified "
+                "permutation test, one-sided):"]
+        for base in ("dqn", "noisy-dqn"):
+            p = pooled_sparse_p(runs, base, reading=reading)
+            out.append(f"- Div-DQN > {base}: p = {'-' if p is None else f'{p:.4f}'}")
+        out.append("")
     return "\n".join(out) + "\n"

@@ -9,7 +9,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
 from divrepro.envs.gridworld import deceptive_bounds  # noqa: E402
@@ -137,6 +139,18 @@ def _median_iqr_panel(ax: plt.Axes, by_method: dict[str, list[Run]], colors: dic
         ax.fill_between(grid, lo, hi, color=colors[m], alpha=0.2)
 
 
+def panel_grid(n: int, panel_size: tuple[float, float], max_cols: int = 4
+               ) -> tuple[Figure, list[Axes]]:
+    """A figure of ``n`` panels, at most ``max_cols`` a row; the unused ones hidden."""
+    cols = min(max_cols, n)
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(panel_size[0] * cols, panel_size[1] * rows),
+                             squeeze=False)
+    for ax in axes.flat[n:]:
+        ax.axis("off")
+    return fig, list(axes.flat[:n])
+
+
 def mujoco_curves(runs: list[Run], out_dir: Path, points: int = 100) -> list[Path]:
     """Fig. 5 layout: one panel per task, median and IQR over seeds of the last-10 return."""
     groups: dict[str, dict[str, list[Run]]] = {}
@@ -146,12 +160,8 @@ def mujoco_curves(runs: list[Run], out_dir: Path, points: int = 100) -> list[Pat
     if not groups:
         return []
     tasks = sorted(groups)
-    cols = min(4, len(tasks))
-    rows = -(-len(tasks) // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(4.5 * cols, 3.4 * rows), squeeze=False)
-    for ax in axes.flat[len(tasks):]:
-        ax.axis("off")
-    for ax, task in zip(axes.flat, tasks):
+    fig, axes = panel_grid(len(tasks), (4.5, 3.4))
+    for ax, task in zip(axes, tasks):
         _median_iqr_panel(ax, groups[task], DDPG_COLORS, points=points)
         budget = max(int(r.result.get("steps", 0)) for rs in groups[task].values() for r in rs)
         ax.set_title(f"{task} ({budget:,} steps per seed)", fontsize=10)
@@ -182,12 +192,8 @@ def atari_curves(runs: list[Run], out_dir: Path, points: int = 100) -> list[Path
         if not groups:
             continue
         games = [g for g in GAMES if g in groups] + sorted(set(groups) - set(GAMES))
-        cols = min(4, len(games))
-        rows = -(-len(games) // cols)
-        fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False)
-        for ax in axes.flat[len(games):]:
-            ax.axis("off")
-        for ax, game in zip(axes.flat, games):
+        fig, axes = panel_grid(len(games), (4.2, 3.2))
+        for ax, game in zip(axes, games):
             _median_iqr_panel(ax, groups[game], ATARI_COLORS, x="frames", points=points)
             ax.set_title(game, fontsize=10)
             ax.set_xlabel("frames")

@@ -33,6 +33,17 @@ class Run:
     def seed(self) -> int:
         return int(self.spec["seed"])
 
+    @property
+    def reading(self) -> str:
+        """The gridworld's input reading (``scaled`` unless config.json records ``raw``)."""
+        return self.spec.get("env", {}).get("obs", "scaled")
+
+    def active_share(self) -> float | None:
+        """The diversity term's active share over the exploration phase (activity.py)."""
+        from divrepro.activity import active_share
+
+        return active_share(self.progress, int(self.result.get("steps", 0)))
+
     def visits(self) -> np.ndarray | None:
         f = self.path / "visits.npy"
         if f.exists():
@@ -56,11 +67,13 @@ def load_run(path: Path) -> Run:
 
 
 def find_runs(runs_dir: Path) -> list[Run]:
-    """Every finished run (a directory with result.json) below ``runs_dir``."""
+    """Every finished run (a directory with result.json) below ``runs_dir``; tuning runs
+    (``divrepro tune``, on tuning seeds) are left out: no table reports them."""
     runs_dir = Path(runs_dir)
     if not runs_dir.is_dir():
         raise UserError(f"runs directory {runs_dir} does not exist")
-    runs = [load_run(p.parent) for p in sorted(runs_dir.rglob("result.json"))]
+    runs = [r for r in (load_run(p.parent) for p in sorted(runs_dir.rglob("result.json")))
+            if "tune" not in r.spec]
     if not runs:
         raise UserError(
             f"no finished runs under {runs_dir}; run e.g. "

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from divrepro.activity import CELL_ACTIVE_MIN, INACTIVE, cell_activity
 from divrepro.paper import METHOD_LABELS, TABLE1
 from divrepro.report.load import Run
 from divrepro.sections.gridworld import SIZES as GRIDWORLD_SIZES
@@ -16,37 +17,48 @@ REWARD_ORDER = ("deceptive", "sparse")
 
 
 def table1_frame(runs: list[Run]) -> pd.DataFrame:
-    """One row per (reward, size, method) cell: seeds, mean/sd/min/max of last-ten averages.
+    """One row per (reading, reward, size, method) cell: seeds, mean/sd/min/max of last-ten
+    averages, and for a Div method the median active share of its seeds and whether the cell
+    is active (activity.py).
 
-    Cells of the paper's table with no runs are kept, with NaN values and n_seeds 0.
+    Cells of the paper's table with no runs are kept (under each reading that has runs, or
+    ``scaled``), with NaN values and n_seeds 0.
     """
-    values: dict[tuple[str, int, str], list[float]] = {}
+    values: dict[tuple[str, str, int, str], list[float]] = {}
+    shares: dict[tuple[str, str, int, str], list[float | None]] = {}
     for run in runs:
         if run.section != "gridworld":
             continue
-        key = (run.spec["env"]["reward"], int(run.spec["env"]["size"]), run.method)
+        key = (run.reading, run.spec["env"]["reward"], int(run.spec["env"]["size"]), run.method)
         ret = run.progress["return"].to_numpy()
         if len(ret):
             values.setdefault(key, []).append(float(ret[-10:].mean()))
-    keys = set(values) | set(TABLE1)
-    sizes = sorted({k[1] for k in keys} | set(GRIDWORLD_SIZES))
-    methods = list(GRIDWORLD_METHODS) + sorted({k[2] for k in keys} - set(GRIDWORLD_METHODS))
+            shares.setdefault(key, []).append(run.active_share())
+    readings = sorted({k[0] for k in values}) or ["scaled"]
+    keys = set(values) | {(r, *k) for r in readings for k in TABLE1}
+    sizes = sorted({k[2] for k in keys} | set(GRIDWORLD_SIZES))
+    methods = list(GRIDWORLD_METHODS) + sorted({k[3] for k in keys} - set(GRIDWORLD_METHODS))
     rows = []
-    for reward in REWARD_ORDER:
-        for size in sizes:
-            for method in methods:
-                key = (reward, size, method)
-                if key not in values and key not in TABLE1:
-                    continue
-                v = np.array(values.get(key, []))
-                rows.append({
-                    "reward": reward, "size": size, "method": method, "n_seeds": len(v),
-                    "mean": v.mean() if len(v) else np.nan,
-                    "sd": v.std(ddof=1) if len(v) > 1 else np.nan,
-                    "min": v.min() if len(v) else np.nan,
-                    "max": v.max() if len(v) else np.nan,
-                    "paper": TABLE1.get(key, np.nan),
-                })
+    for reading in readings:
+        for reward in REWARD_ORDER:
+            for size in sizes:
+                for method in methods:
+                    key = (reading, reward, size, method)
+                    if key not in keys:
+                        continue
+                    v = np.array(values.get(key, []))
+                    share, active = cell_activity(shares.get(key, []))
+                    rows.append({
+                        "reading": reading, "reward": reward, "size": size, "method": method,
+                        "n_seeds": len(v),
+                        "mean": v.mean() if len(v) else np.nan,
+                        "sd": v.std(ddof=1) if len(v) > 1 else np.nan,
+                        "min": v.min() if len(v) else np.nan,
+                        "max": v.max() if len(v) else np.nan,
+                        "paper": TABLE1.get((reward, size, method), np.nan),
+                        "active_share": np.nan if share is None else share,
+                        "active": active,
+                    })
     return pd.DataFrame(rows)
 
 
@@ -58,19 +70,26 @@ def _cell(row: pd.Series) -> str:
     else:
         ours = f"{row['mean']:.3f} ± {row['sd']:.3f} (n={row['n_seeds']})"
     paper = "-" if np.isnan(row["paper"]) else f"{row['paper']:.3f}"
+    if row["active"] is False:
+        ours += f" ({INACTIVE}; active share {row['active_share']:.2f})"
+    elif row["active"] is True:
+        ours += f" (active share {row['active_share']:.2f})"
     return f"{ours} [paper {paper}]"
 
 
 def table1_markdown(df: pd.DataFrame) -> str:
     out = ["# Table 1: average return over the last ten episodes", "",
            "Ours: mean ± sd over seeds of each seed's last-ten-episode average (n = seeds); "
-           "the paper's value in brackets. '-' = no runs.", ""]
-    for reward in REWARD_ORDER:
-        part = df[df.reward == reward]
+           "the paper's value in brackets. '-' = no runs. A Div cell shows the median active "
+           "share of its seeds (the share of exploration-phase updates in which the diversity "
+           f"term was active, activity.py); below {CELL_ACTIVE_MIN} it is marked '{INACTIVE}'.",
+           ""]
+    for reading, reward in ((r, w) for r in df["reading"].unique() for w in REWARD_ORDER):
+        part = df[(df.reward == reward) & (df.reading == reading)]
         if part.empty:
             continue
         sizes = sorted(part["size"].unique())
-        out += [f"## {reward.capitalize()} reward", "",
+        out += [f"## {reward.capitalize()} reward, {reading} input", "",
                 "| method | " + " | ".join(f"{s}x{s}" for s in sizes) + " |",
                 "|---" * (len(sizes) + 1) + "|"]
         for method in part["method"].unique():
@@ -85,12 +104,12 @@ def table1_markdown(df: pd.DataFrame) -> str:
 
 def table1_latex(df: pd.DataFrame) -> str:
     lines = ["% Table 1 reproduction: ours (mean $\\pm$ sd over seeds) / paper", ""]
-    for reward in REWARD_ORDER:
-        part = df[df.reward == reward]
+    for reading, reward in ((r, w) for r in df["reading"].unique() for w in REWARD_ORDER):
+        part = df[(df.reward == reward) & (df.reading == reading)]
         if part.empty:
             continue
         sizes = sorted(part["size"].unique())
-        lines += ["\\begin{tabular}{l" + "c" * len(sizes) + "}", "\\toprule",
+        lines += [f"% {reading} input", "\\begin{tabular}{l" + "c" * len(sizes) + "}", "\\toprule",
                   f"\\multicolumn{{{len(sizes) + 1}}}{{c}}{{{reward.capitalize()} Reward}} \\\\",
                   "\\midrule",
                   " & " + " & ".join(f"${s}\\times{s}$" for s in sizes) + " \\\\", "\\midrule"]

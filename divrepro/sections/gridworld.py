@@ -22,6 +22,14 @@ SIZES = (50, 100, 200)
 METHODS = ("dqn", "noisy-dqn", "div-dqn", "div-dqn-linear")
 OBS_ENCODINGS = ("scaled", "raw")
 
+# The settings each method runs with under each input reading: what `divrepro tune` chose on
+# the tuning seeds (REPRODUCE.md, "Tuning protocol"); a method not listed keeps DQNConfig's
+# defaults. Keys are `divrepro tune --grid` knobs (runs/tune.py).
+PRESETS: dict[str, dict[str, dict[str, Any]]] = {
+    "scaled": {},
+    "raw": {},
+}
+
 
 def cell_name(reward: str, size: int) -> str:
     return f"{reward}-{size}"
@@ -63,9 +71,14 @@ class Gridworld(Section):
         2,000."""
         return 2_000 if budget == "smoke" else 2_000 * parse_cell(cell)[1]
 
-    def config(self, cell: str, method: str, total_steps: int, **options: Any) -> DQNConfig:
-        return DQNConfig(method=method, total_steps=total_steps,
-                         learning_starts=learning_starts_for(total_steps))
+    def config(self, cell: str, method: str, total_steps: int, obs: str = "scaled",
+               **options: Any) -> DQNConfig:
+        """DQNConfig's defaults with the method's preset for the input reading ``obs``."""
+        from divrepro.runs.tune import apply_point
+
+        cfg = DQNConfig(method=method, total_steps=total_steps,
+                        learning_starts=learning_starts_for(total_steps))
+        return apply_point(cfg, PRESETS.get(obs, {}).get(method, {}))
 
     def env_spec(self, cell: str, obs: str = "scaled", **options: Any) -> dict[str, Any]:
         # obs is recorded only when not the default, so older configurations still match
@@ -76,11 +89,20 @@ class Gridworld(Section):
             env["obs"] = obs
         return env
 
+    def run_spec(self, cell: str, method: str, seed: int, budget: str, cfg: DQNConfig,
+                 obs: str = "scaled", **options: Any) -> dict[str, Any]:
+        """The base spec plus ``preset``: the input reading whose tuned settings (PRESETS)
+        the run used."""
+        return {**super().run_spec(cell, method, seed, budget, cfg, obs=obs, **options),
+                "preset": obs}
+
     def make_trainer(self, cell: str, cfg: DQNConfig, seeds: list[int],
-                     device: torch.device, obs: str = "scaled", **options: Any) -> Trainer:
+                     device: torch.device, obs: str = "scaled",
+                     members: list[DQNConfig] | None = None, **options: Any) -> Trainer:
+        """``members``: one config per seed when they differ (a tuning grid, core/members.py)."""
         reward, size = parse_cell(cell)
         return VectorDQNTrainer(cfg, VecGridworld(len(seeds), size, reward), seeds,
-                                encoder(obs, size), 2, 4)
+                                encoder(obs, size), 2, 4, members=members)
 
     def write_extras(self, trainer: Trainer, k: int, path: Path) -> None:
         runs.atomic_save_npy(path / "visits.npy", trainer.env.visits[k])  # type: ignore[attr-defined]

@@ -73,7 +73,7 @@ def _learner(cfg: DQNConfig, seeds: list[int]) -> DQNLearner:
 
 @pytest.mark.parametrize("method", ["dqn", "noisy-dqn", "div-dqn", "div-dqn-linear"])
 def test_ensemble_update_equals_single_network_updates(method):
-    """Seeds 0-3 of a batch are bit-identical to their solo runs (optim.py's min_block)."""
+    """Every seed of a batch is bit-identical to its solo run (optim.py's min_block)."""
     seeds = [0, 1, 2, 3, 4]
     cfg = DQNConfig(method=method, div=DiversityConfig(delta=0.0))
     ensemble = _learner(cfg, seeds)
@@ -92,10 +92,8 @@ def test_ensemble_update_equals_single_network_updates(method):
     for k, single in enumerate(singles):
         for (name, p_e), p_s in zip(ensemble.online.named_parameters(),
                                     single.online.parameters()):
-            if k < 4:  # seed 4 of 5 sits in the fused kernel's scalar tail (optim.py)
-                assert torch.equal(p_e[k : k + 1], p_s), name
-            torch.testing.assert_close(p_e[k : k + 1], p_s, atol=1e-5, rtol=0, msg=name)
-        np.testing.assert_allclose(ensemble.alpha[k], single.alpha[0], rtol=1e-6)
+            assert torch.equal(p_e[k : k + 1], p_s), name
+        assert ensemble.alpha[k] == single.alpha[0]
 
 
 @pytest.mark.parametrize("delta, factor", [(1e9, 1.01), (0.0, 0.99)])

@@ -30,21 +30,30 @@ def _trainer(method: str, seeds: list[int]) -> DQNTrainer:
 @pytest.mark.parametrize("method", ["dqn", "noisy-dqn", "div-dqn"])
 def test_split_merge_resume_is_bit_identical(method):
     seeds = [0, 1]
-    whole = _trainer(method, seeds)
-    whole.run()
-    part = _trainer(method, seeds)
-    part.run(until=555)
-    state = part.state_dict()
-    pieces = [checkpoint.decode(checkpoint.encode(checkpoint.split(state, k))) for k in (0, 1)]
-    resumed = _trainer(method, seeds)
-    resumed.load_state_dict(checkpoint.merge(pieces))
-    resumed.run()
-    for got, want in zip(resumed.rows, whole.rows):
-        pd.testing.assert_frame_equal(pd.DataFrame(got).drop(columns="wall_time"),
-                                      pd.DataFrame(want).drop(columns="wall_time"))
+    whole, resumed = _split_merge_resume(lambda: _trainer(method, seeds), 555)
     for a, b in zip(resumed.learner.online.parameters(), whole.learner.online.parameters()):
         assert torch.equal(a, b)
     assert (resumed.env.visits == whole.env.visits).all()
+
+
+def _split_merge_resume(make, until: int):
+    """Train whole; train to ``until``, split the checkpoint per seed, serialise, merge, resume.
+    The logs must be equal; returns (whole, resumed) for the caller's own checks."""
+    whole = make()
+    whole.run()
+    part = make()
+    part.run(until=until)
+    state = part.state_dict()
+    pieces = [checkpoint.decode(checkpoint.encode(checkpoint.split(state, k))) for k in (0, 1)]
+    resumed = make()
+    resumed.load_state_dict(checkpoint.merge(pieces))
+    resumed.run()
+    assert len(resumed.rows) == len(whole.rows) == 2
+    for got, want in zip(resumed.rows, whole.rows):
+        assert len(want) > 0
+        pd.testing.assert_frame_equal(pd.DataFrame(got).drop(columns="wall_time"),
+                                      pd.DataFrame(want).drop(columns="wall_time"))
+    return whole, resumed
 
 
 def _cli(*args: str) -> list[str]:
@@ -182,17 +191,6 @@ def test_ddpg_resume_is_bit_identical(method):
     def make():
         return DDPGTrainer(cfg, lambda: gym.make("divrepro/SparseReacher-v0"), [0, 1])
 
-    whole = make()
-    whole.run()
-    part = make()
-    part.run(until=237)
-    state = part.state_dict()
-    pieces = [checkpoint.decode(checkpoint.encode(checkpoint.split(state, k))) for k in (0, 1)]
-    resumed = make()
-    resumed.load_state_dict(checkpoint.merge(pieces))
-    resumed.run()
-    for got, want in zip(resumed.rows, whole.rows):
-        pd.testing.assert_frame_equal(pd.DataFrame(got).drop(columns="wall_time"),
-                                      pd.DataFrame(want).drop(columns="wall_time"))
+    whole, resumed = _split_merge_resume(make, 237)
     for a, b in zip(resumed.learner.actor.parameters(), whole.learner.actor.parameters()):
         assert torch.equal(a, b)

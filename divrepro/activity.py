@@ -1,0 +1,64 @@
+"""When the diversity term counts as *active*: the rule, fixed before any tuning or evaluation
+run (REPRODUCE.md, "When the diversity term is active").
+
+A logged window (one episode of one run, core/diagnostics.py) is active when both hold:
+- the diversity term's share of the loss gradient at the Q-values is at least
+  :data:`GRAD_SHARE_MIN` (1%): with alpha at its floor, or D clipped everywhere, it is ~0;
+- alpha sat at its floor in fewer than :data:`FLOOR_SHARE_MAX` (half) of the window's updates.
+
+A run's *active share* is the share of its updates, within its exploration phase (the first
+:data:`PHASE` = 30% of its env steps), that fall in active windows. A cell (a method on a
+setting, over its seeds) is *active* when the median of its seeds' active shares is at least
+:data:`CELL_ACTIVE_MIN` (0.5); otherwise it is "inactive: not a test of the method", and no
+verdict on the paper's method is drawn from it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+GRAD_SHARE_MIN = 0.01
+FLOOR_SHARE_MAX = 0.5
+PHASE = 0.3
+CELL_ACTIVE_MIN = 0.5
+INACTIVE = "inactive: not a test of the method"
+
+
+def window_active(grad_share: np.ndarray, floor_share: np.ndarray) -> np.ndarray:
+    """Each window's verdict: (W,), (W,) -> (W,) bool. A missing value (NaN) is not active."""
+    g = np.asarray(grad_share, dtype=np.float64)
+    f = np.asarray(floor_share, dtype=np.float64)
+    with np.errstate(invalid="ignore"):
+        return (g >= GRAD_SHARE_MIN) & (f < FLOOR_SHARE_MAX)
+
+
+def active_share(progress: pd.DataFrame, total_steps: int, phase: float = PHASE) -> float | None:
+    """Share of the exploration phase's updates that fall in active windows, or None when the
+    run logged no diagnostics (a baseline, or a run older than the diagnostics).
+
+    A window is counted in the phase when it ends within it (``step <= phase * total_steps``);
+    if no window ends there (one long first episode), the first window is used.
+    """
+    if "grad_share" not in progress.columns or "updates" not in progress.columns:
+        return None
+    rows = progress[pd.to_numeric(progress["updates"], errors="coerce").fillna(0) > 0]
+    if rows.empty:
+        return None
+    in_phase = rows[rows["step"] <= phase * total_steps]
+    if in_phase.empty:
+        in_phase = rows.iloc[:1]
+    updates = in_phase["updates"].to_numpy(dtype=np.float64)
+    active = window_active(pd.to_numeric(in_phase["grad_share"], errors="coerce"),
+                           pd.to_numeric(in_phase["alpha_floor_share"], errors="coerce"))
+    return float((updates * active).sum() / updates.sum())
+
+
+def cell_activity(shares: list[float | None]) -> tuple[float | None, bool | None]:
+    """(median active share over seeds, whether the cell is active); (None, None) without
+    diagnostics."""
+    known = [s for s in shares if s is not None]
+    if not known:
+        return None, None
+    median = float(np.median(known))
+    return median, median >= CELL_ACTIVE_MIN

@@ -1,0 +1,76 @@
+"""``divrepro tune``: a grid of settings on tuning seeds, as hyperparameter-batched ensembles."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from divrepro.cli.common import check_checkpoint_every, console, gridworld_selection, make_progress
+from divrepro.cli.options import GRID_CELLS, run_options
+from divrepro.core.errors import UserError
+
+tune_app = typer.Typer(help="Tune a method's settings on tuning seeds (1000 and up).",
+                       no_args_is_help=True, rich_markup_mode=None)
+
+Grid = Annotated[list[str] | None, typer.Option(
+    help="knob=v1,v2,...; repeatable, the grid is their product. Knobs: lr, eps_start, "
+         "eps_final, eps_fraction, sigma0, rule (distance, linear, fixed), alpha0, alpha_min, "
+         "alpha_max, delta, c, decay_fraction.")]
+
+
+@tune_app.command("gridworld")
+@run_options(3, 10_000, runs_help="Where run directories go (under tune/).")
+@GRID_CELLS
+def tune_gridworld(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = None) -> None:
+    """Train every setting of the grid x the tuning seeds of each cell; write sensitivity
+    tables and figures (runs under <runs-dir>/tune/gridworld/<cell>/<method>/<setting>/)."""
+    from divrepro.report.sensitivity import sensitivity_frame, tuned_members, write_sensitivity
+    from divrepro.runs.tune import KNOBS, TUNING_SEED_START, parse_grid, tune_cell
+    from divrepro.sections.gridworld import SECTION
+
+    check_checkpoint_every(run.checkpoint_every)
+    knobs = parse_grid(grid or [])
+    seed = run.seed
+    if run.seed is None:
+        n = 3 if run.seeds is None else run.seeds
+        if n < 1:
+            raise UserError(f"--seeds must be at least 1, got {n}")
+        seed = list(range(TUNING_SEED_START, TUNING_SEED_START + n))
+    selection = SimpleNamespace(**{**vars(run), "seeds": None, "seed": seed,
+                                   "runs_dir": run.runs_dir / "tune"})
+    names, methods, seeds, options = gridworld_selection(cells, selection)
+    n_points = 1
+    for values in knobs.values():
+        n_points *= len(values)
+    table = Table(title=f"Tuning: mean last-10 success over seeds {seeds[0]}-{seeds[-1]}")
+    for col in ("cell", "method", *knobs, "seeds", "score", "active share"):
+        table.add_column(col)
+    with make_progress() as progress:
+        for cell in names:
+            for method in methods:
+                total = SECTION.resolve_steps(run.budget, cell, run.steps) * n_points * len(seeds)
+                bar = progress.add_task(f"tune {cell} {method}", total=total)
+                members = tune_cell(SECTION, run.runs_dir, cell, method, knobs, seeds,
+                                    run.budget, run.steps, checkpoint_every=run.checkpoint_every,
+                                    on_steps=lambda k, bar=bar: progress.advance(bar, k),
+                                    log=lambda m: progress.console.print(f"divrepro: {m}"),
+                                    **options)
+                progress.update(bar, completed=total)
+                out = members[0][2].parent.parent
+                df = sensitivity_frame(tuned_members(out))
+                all_knobs = [k for k in df.columns if k in KNOBS]
+                write_sensitivity(df, all_knobs, out, f"{cell} {method}")
+                for _, row in df.iterrows():
+                    table.add_row(cell, method, *[str(row.get(k, "")) for k in knobs],
+                                  str(row["seeds"]), _fmt(row["score_mean"]),
+                                  _fmt(row["active_share"]))
+    Console().print(table)
+    console.print(f"sensitivity tables: {run.runs_dir / 'tune' / 'gridworld'}/<cell>/<method>/")
+
+
+def _fmt(x: object) -> str:
+    return "-" if x is None or x != x else f"{float(x):.2f}"  # type: ignore[arg-type]

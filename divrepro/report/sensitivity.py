@@ -1,0 +1,96 @@
+"""What ``divrepro tune`` writes beside its runs: a sensitivity table and figure.
+
+One row per grid point: its knobs, the seeds finished, the mean and each seed's last-ten
+success (the gridworld's score; last-ten return where there is none) and the median active
+share of the diversity term (activity.py). The figure plots both against each knob.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from divrepro.activity import active_share, cell_activity  # noqa: E402
+
+
+def member_score(path: Path) -> tuple[float | None, float | None]:
+    """(last-ten score, active share) of one finished member run, (None, None) if unfinished."""
+    if not (path / "result.json").exists():
+        return None, None
+    result = json.loads((path / "result.json").read_text())
+    score = result.get("last10_success")
+    if score is None:
+        score = result.get("last10_return")
+    progress = pd.read_csv(path / "progress.csv")
+    return score, active_share(progress, int(result["steps"]))
+
+
+def tuned_members(method_dir: Path) -> list[tuple[dict[str, Any], int, Path]]:
+    """Every member run under ``<runs-dir>/tune/<section>/<cell>/<method>/``, from all the
+    ``divrepro tune`` calls that wrote there: (setting, seed, path)."""
+    out = []
+    for cfg in sorted(Path(method_dir).glob("*/seed-*/config.json")):
+        run = json.loads(cfg.read_text())["run"]
+        out.append((run["tune"]["setting"], int(run["seed"]), cfg.parent))
+    return out
+
+
+def sensitivity_frame(members: list[tuple[dict[str, Any], int, Path]]) -> pd.DataFrame:
+    """One row per setting (in the order first seen) from (setting, seed, path) triples."""
+    rows: dict[str, dict[str, Any]] = {}
+    for point, _seed, path in members:
+        key = json.dumps(point, sort_keys=True)
+        row = rows.setdefault(key, {**point, "scores": [], "shares": []})
+        score, share = member_score(path)
+        if score is not None:
+            row["scores"].append(score)
+            row["shares"].append(share)
+    out = []
+    for row in rows.values():
+        scores, shares = row.pop("scores"), row.pop("shares")
+        median_share, active = cell_activity(shares)
+        out.append({**row, "seeds": len(scores),
+                    "score_mean": float(np.mean(scores)) if scores else None,
+                    "score_per_seed": " ".join(f"{s:g}" for s in scores),
+                    "active_share": median_share,
+                    "active": active})
+    return pd.DataFrame(out)
+
+
+def write_sensitivity(df: pd.DataFrame, knobs: list[str], out_dir: Path, title: str
+                      ) -> list[Path]:
+    """``sensitivity.csv`` and ``sensitivity.png`` (one panel per knob) in ``out_dir``."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    csv = out_dir / "sensitivity.csv"
+    df.to_csv(csv, index=False)
+    if not knobs:
+        return [csv]
+    fig, axes = plt.subplots(1, len(knobs), figsize=(4.2 * len(knobs), 3.4), squeeze=False)
+    for ax, knob in zip(axes[0], knobs):
+        values = sorted(df[knob].dropna().unique(), key=str)
+        x = np.arange(len(values))
+        for col, marker, label in (("score_mean", "o", "last-10 score"),
+                                   ("active_share", "s", "active share")):
+            if df[col].isna().all():
+                continue
+            part = df[df[knob].notna()]
+            pos = [x[values.index(v)] for v in part[knob]]
+            ax.scatter(pos, part[col], marker=marker, label=label, alpha=0.7)
+        ax.set_xticks(x, [f"{v:g}" if isinstance(v, float) else str(v) for v in values])
+        ax.set_xlabel(knob)
+        ax.set_ylim(-0.05, 1.05)
+        ax.legend(fontsize=7)
+    fig.suptitle(f"{title}: each point is one setting (mean over its seeds)", fontsize=9)
+    fig.tight_layout()
+    png = out_dir / "sensitivity.png"
+    fig.savefig(png, dpi=100)
+    plt.close(fig)
+    return [csv, png]

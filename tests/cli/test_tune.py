@@ -1,0 +1,51 @@
+"""`divrepro tune`: a grid on tuning seeds, written as ordinary runs plus a sensitivity table."""
+
+import json
+import os
+import subprocess
+import sys
+
+import pandas as pd
+
+ENV = {**os.environ, "MPLBACKEND": "Agg"}
+
+
+def divrepro(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "divrepro.cli.app", *args], capture_output=True,
+                          text=True, env=ENV, timeout=600)
+
+
+def test_tune_smoke_writes_members_and_sensitivity(tmp_path):
+    args = ["tune", "gridworld", "--size", "10", "--reward", "sparse", "--method", "div-dqn",
+            "--grid", "delta=1e-4,1e-2", "--grid", "c=0.01", "--seeds", "2", "--budget",
+            "smoke", "--runs-dir", str(tmp_path)]
+    r = divrepro(*args)
+    assert r.returncode == 0, r.stderr
+    method_dir = tmp_path / "tune" / "gridworld" / "sparse-10" / "div-dqn"
+    members = sorted(method_dir.glob("*/seed-*/result.json"))
+    assert [p.parent.relative_to(method_dir).as_posix() for p in members] == [
+        "delta=0.0001,c=0.01/seed-1000", "delta=0.0001,c=0.01/seed-1001",
+        "delta=0.01,c=0.01/seed-1000", "delta=0.01,c=0.01/seed-1001"]
+    run = json.loads((members[2].parent / "config.json").read_text())["run"]
+    assert run["agent"]["div"]["delta"] == 0.01 and run["tune"]["setting"]["c"] == 0.01
+    progress = pd.read_csv(members[2].parent / "progress.csv")
+    assert progress["updates"].sum() > 1_000 and progress["grad_share"].notna().any()
+    table = pd.read_csv(method_dir / "sensitivity.csv")
+    assert table["seeds"].tolist() == [2, 2] and table["active_share"].notna().all()
+    assert (method_dir / "sensitivity.png").stat().st_size > 5_000
+    # a rerun trains nothing; the report leaves tuning runs out
+    again = divrepro(*args)
+    assert again.returncode == 0 and "resuming" not in again.stderr
+    report = divrepro("report", "--runs-dir", str(tmp_path), "--out", str(tmp_path / "rep"))
+    assert report.returncode != 0 and "no finished runs" in report.stderr
+
+
+def test_tune_refuses_evaluation_seeds_and_bad_knobs(tmp_path):
+    base = ["tune", "gridworld", "--size", "10", "--reward", "sparse", "--budget", "smoke",
+            "--runs-dir", str(tmp_path)]
+    r = divrepro(*base, "--method", "dqn", "--seed", "3")
+    assert r.returncode == 2 and "tuning seeds start at 1000" in r.stderr
+    r = divrepro(*base, "--method", "dqn", "--grid", "delta=1e-3")
+    assert r.returncode == 2 and "no diversity term" in r.stderr
+    r = divrepro(*base, "--method", "dqn", "--grid", "speed=3")
+    assert r.returncode == 2 and "unknown --grid knob" in r.stderr

@@ -1,0 +1,73 @@
+"""A hyperparameter grid trained as one ensemble: every member equals its solo run."""
+
+import dataclasses
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from divrepro.algos.dqn import DQNConfig
+from divrepro.algos.dqn_collectors import VectorDQNTrainer
+from divrepro.core.config import DiversityConfig
+from divrepro.core.members import MemberSchedules, check_members
+from divrepro.envs.gridworld import VecGridworld
+from divrepro.sections.gridworld import encode_coordinates
+
+BASE = DQNConfig(method="div-dqn", total_steps=1_500, learning_starts=200)
+MEMBERS = [
+    BASE,
+    dataclasses.replace(BASE, div=DiversityConfig(delta=1e-2, clip_c=1e-1, alpha_init=3.0)),
+    dataclasses.replace(BASE, div=DiversityConfig(rule="fixed", alpha_init=0.5, clip_c=0.05),
+                        eps_final=0.2, exploration_fraction=0.5),
+    dataclasses.replace(BASE, div=DiversityConfig(rule="linear", alpha_init=2.0)),
+    dataclasses.replace(BASE, div=DiversityConfig(alpha_min=0.25, alpha_max=2.0, delta=0.0)),
+]
+SEEDS = [1000, 1000, 1001, 1002, 1001]
+
+
+def _trainer(cfgs, seeds):
+    return VectorDQNTrainer(cfgs[0], VecGridworld(len(seeds), 10, "sparse"), seeds,
+                            encode_coordinates(10), 2, 4, members=cfgs)
+
+
+def test_every_member_of_a_grid_equals_its_solo_run():
+    grid = _trainer(MEMBERS, SEEDS)
+    grid.run()
+    for k, (cfg, seed) in enumerate(zip(MEMBERS, SEEDS)):
+        solo = _trainer([cfg], [seed])
+        solo.run()
+        got = pd.DataFrame(grid.rows[k]).drop(columns="wall_time")
+        want = pd.DataFrame(solo.rows[0]).drop(columns="wall_time")
+        assert len(want) > 10 and want["updates"].sum() > 1_000
+        pd.testing.assert_frame_equal(got, want)
+        for p_grid, p_solo in zip(grid.learner.online.parameters(),
+                                  solo.learner.online.parameters()):
+            assert torch.equal(p_grid[k : k + 1], p_solo)
+    # the settings really differed: fixed, floored and linear alphas; same seed, other runs
+    alpha = grid.learner.alpha
+    assert alpha[2] == 0.5 and alpha[4] == 0.25
+    assert alpha[3] == pytest.approx(2.0 * (1 - (grid.learner.updates + 199) / 1_500), abs=0.01)
+    assert not pd.DataFrame(grid.rows[0]).drop(columns="wall_time").equals(
+        pd.DataFrame(grid.rows[1]).drop(columns="wall_time"))
+
+
+def test_schedules_by_hand():
+    sch = MemberSchedules.of(MEMBERS)
+    assert sch.rule.tolist() == ["distance", "distance", "fixed", "linear", "distance"]
+    # epsilon: 1 -> 0.02 over 150 steps; member 2: 1 -> 0.2 over 750 steps
+    eps = sch.epsilon(75)
+    assert eps[0] == pytest.approx(1.0 - 0.5 * 0.98) and eps[2] == pytest.approx(1.0 - 0.1 * 0.8)
+    assert sch.epsilon(10_000).tolist() == pytest.approx([0.02, 0.02, 0.2, 0.02, 0.02])
+    alpha = sch.next_alpha(np.array([1.0, 1.0, 0.5, 2.0, 2.0]), np.zeros(5), 750)
+    # Eq. 8 up (D = 0 <= delta), Eq. 8 up, fixed, linear half-way, Eq. 8 up but capped at 2
+    assert alpha.tolist() == pytest.approx([1.01, 1.01, 0.5, 1.0, 2.0])
+    # delta = 0 for the last member: D = 0.1 > 0, so alpha falls, floored at 0.25
+    assert sch.next_alpha(np.full(5, 0.25), np.full(5, 0.1), 0)[4] == 0.25
+
+
+def test_members_must_share_the_rest():
+    with pytest.raises(ValueError, match="lr"):
+        check_members([BASE, dataclasses.replace(BASE, lr=1e-3)])
+    with pytest.raises(ValueError, match="method"):
+        check_members([BASE, dataclasses.replace(BASE, method="div-dqn-linear")])

@@ -1,0 +1,30 @@
+"""The *active* rule (activity.py) on hand-made windows."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from divrepro.activity import active_share, cell_activity, window_active
+
+
+def test_window_active_by_hand():
+    got = window_active(np.array([0.5, 0.005, 0.5, np.nan]), np.array([0.0, 0.0, 0.6, 0.0]))
+    assert got.tolist() == [True, False, False, False]
+
+
+def test_active_share_weights_updates_in_the_exploration_phase():
+    progress = pd.DataFrame({
+        "step": [100, 200, 300, 900],
+        "updates": [0, 50, 150, 600],
+        "grad_share": [None, 0.2, 0.001, 0.9],
+        "alpha_floor_share": [None, 0.0, 0.0, 0.0],
+    })
+    # phase = first 30% of 1,000 steps: rows at 200 (active, 50) and 300 (inactive, 150)
+    assert active_share(progress, 1_000) == pytest.approx(50 / 200)
+    assert active_share(progress.drop(columns="grad_share"), 1_000) is None
+
+
+def test_cell_activity_is_the_median_seed():
+    assert cell_activity([0.9, 0.2, 0.6]) == (0.6, True)
+    assert cell_activity([0.9, 0.2, 0.1]) == (0.2, False)
+    assert cell_activity([None]) == (None, None)
