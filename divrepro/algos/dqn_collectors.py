@@ -124,8 +124,9 @@ class VectorDQNTrainer(DQNTrainer):
             raise ValueError(f"env has {env.n} copies but {n} seeds were given")
         sizes = [obs_dim, *cfg.hidden, n_actions]
         gens = seed_generators(seeds, rng.INIT)
+        sigma0s = [m.noisy_sigma0 for m in members] if members else cfg.noisy_sigma0
         learner = DQNLearner(
-            cfg, n, lambda: EnsembleMLP(sizes, gens, noisy=cfg.noisy, sigma0=cfg.noisy_sigma0),
+            cfg, n, lambda: EnsembleMLP(sizes, gens, noisy=cfg.noisy, sigma0=sigma0s),
             ensemble=True, members=members)
         super().__init__(cfg, seeds, learner)
         self.env, self.encode, self.n_actions = env, encode, n_actions

@@ -2,9 +2,10 @@
 
 The E members of one DQN ensemble share the network shape, the replay's shape, the optimiser's
 learning rate and every loop constant. Each member may set on its own the fields in
-:data:`MEMBER_FIELDS`: the epsilon schedule and every :class:`DiversityConfig` field (rule,
-alpha_0, bounds, delta, c). Every per-member quantity is computed elementwise, so a member
-trains exactly as it would alone (tests/core/test_members.py).
+:data:`MEMBER_FIELDS`: the epsilon schedule, Noisy-DQN's sigma_0 and every
+:class:`DiversityConfig` field (rule, alpha_0, bounds, delta, c). Every per-member quantity
+is computed elementwise, so a member trains exactly as it would alone
+(tests/core/test_members.py).
 
 Why the learning rate is shared: torch's fused Adam kernel takes one learning rate, and
 scaling each member's step afterwards would round differently from the solo run. A grid over
@@ -21,7 +22,7 @@ import numpy as np
 
 from divrepro.diversity import scheduled_alpha
 
-MEMBER_FIELDS = ("eps_start", "eps_final", "exploration_fraction", "div")
+MEMBER_FIELDS = ("eps_start", "eps_final", "exploration_fraction", "noisy_sigma0", "div")
 
 
 def ensemble_key(cfg: Any) -> tuple[tuple[str, str], ...]:

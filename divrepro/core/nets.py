@@ -42,7 +42,7 @@ class EnsembleMLP(nn.Module):
         sizes: list[int],
         gens: list[torch.Generator],
         noisy: bool = False,
-        sigma0: float = 0.5,
+        sigma0: float | list[float] = 0.5,
         layer_norm: bool = False,
     ) -> None:
         super().__init__()

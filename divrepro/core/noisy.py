@@ -32,20 +32,23 @@ class EnsembleNoisyLinear(nn.Module):
     w = mu_w + sigma_w * (f(eps_in) outer f(eps_out)), b = mu_b + sigma_b * f(eps_out), with
     mu ~ U(+-1/sqrt(in)) and sigma = sigma0 / sqrt(in). The noise is set from outside with
     :meth:`set_noise` (each seed draws its own); until then it is zero (the mean network).
+    ``sigma0`` is one value, or one per member (a tuning grid over sigma_0).
     """
 
     def __init__(
-        self, in_features: int, out_features: int, gens: list[torch.Generator], sigma0: float
+        self, in_features: int, out_features: int, gens: list[torch.Generator],
+        sigma0: float | list[float],
     ) -> None:
         super().__init__()
         e = len(gens)
         bound = 1.0 / math.sqrt(in_features)
-        sigma = sigma0 / math.sqrt(in_features)
+        sigma0s = [sigma0] * e if isinstance(sigma0, (int, float)) else list(sigma0)
+        sigma = torch.tensor([s / math.sqrt(in_features) for s in sigma0s]).view(e, 1, 1)
         self.in_features, self.out_features = in_features, out_features
         self.weight_mu = nn.Parameter(uniform_stack((in_features, out_features), bound, gens))
-        self.weight_sigma = nn.Parameter(torch.full((e, in_features, out_features), sigma))
+        self.weight_sigma = nn.Parameter(sigma.expand(e, in_features, out_features).clone())
         self.bias_mu = nn.Parameter(uniform_stack((1, out_features), bound, gens))
-        self.bias_sigma = nn.Parameter(torch.full((e, 1, out_features), sigma))
+        self.bias_sigma = nn.Parameter(sigma.expand(e, 1, out_features).clone())
         self.register_buffer("eps_in", torch.zeros(e, in_features))
         self.register_buffer("eps_out", torch.zeros(e, out_features))
 

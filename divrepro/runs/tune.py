@@ -1,8 +1,8 @@
 """``divrepro tune``: a grid of settings x tuning seeds, trained in as few ensembles as it can.
 
 Grid points that may share an ensemble (core/members.py: they differ only in the epsilon
-schedule and the diversity settings) train as one ensemble of points x seeds; points that
-differ in anything else (the learning rate, Noisy-DQN's sigma_0) train as one ensemble each,
+schedule, Noisy-DQN's sigma_0 and the diversity settings) train as one ensemble of points x
+seeds; points that differ in anything else (the learning rate) train as one ensemble each,
 one after another. Every member is an ordinary, resumable run directory:
 ``<runs-dir>/tune/<section>/<cell>/<method>/<setting>/seed-<k>/``, whose config.json holds the
 member's whole configuration. Tuning seeds start at :data:`TUNING_SEED_START`, so they never

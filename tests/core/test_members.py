@@ -52,6 +52,21 @@ def test_every_member_of_a_grid_equals_its_solo_run():
         pd.DataFrame(grid.rows[1]).drop(columns="wall_time"))
 
 
+def test_noisy_members_with_their_own_sigma0_equal_their_solo_runs():
+    base = DQNConfig(method="noisy-dqn", total_steps=800, learning_starts=200)
+    cfgs = [base, dataclasses.replace(base, noisy_sigma0=0.1)]
+    grid = _trainer(cfgs, [1000, 1000])
+    grid.run()
+    for k, cfg in enumerate(cfgs):
+        solo = _trainer([cfg], [1000])
+        solo.run()
+        for p_grid, p_solo in zip(grid.learner.online.parameters(),
+                                  solo.learner.online.parameters()):
+            assert torch.equal(p_grid[k : k + 1], p_solo)
+    sigma = grid.learner.online.layers[0].bias_sigma
+    assert not torch.equal(sigma[0], sigma[1])
+
+
 def test_schedules_by_hand():
     sch = MemberSchedules.of(MEMBERS)
     assert sch.rule.tolist() == ["distance", "distance", "fixed", "linear", "distance"]
