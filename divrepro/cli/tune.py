@@ -28,7 +28,12 @@ Grid = Annotated[list[str] | None, typer.Option(
 def tune_gridworld(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = None) -> None:
     """Train every setting of the grid x the tuning seeds of each cell; write sensitivity
     tables and figures (runs under <runs-dir>/tune/gridworld/<cell>/<method>/<setting>/)."""
-    from divrepro.report.sensitivity import sensitivity_frame, tuned_members, write_sensitivity
+    from divrepro.report.sensitivity import (
+        choose_setting,
+        sensitivity_frame,
+        tuned_members,
+        write_sensitivity,
+    )
     from divrepro.runs.tune import KNOBS, TUNING_SEED_START, parse_grid, tune_cell
     from divrepro.sections.gridworld import SECTION
 
@@ -64,6 +69,10 @@ def tune_gridworld(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = No
                 df = sensitivity_frame(tuned_members(out))
                 all_knobs = [k for k in df.columns if k in KNOBS]
                 write_sensitivity(df, all_knobs, out, f"{cell} {method}")
+                chosen, active = choose_setting(df, SECTION.config(
+                    cell, method, 1, **options).diversity is not None)
+                progress.console.print(f"{cell} {method}: the protocol's choice so far is "
+                                       f"{chosen}{'' if active else ' (inactive)'}")
                 for _, row in df.iterrows():
                     table.add_row(cell, method, *[str(row.get(k, "")) for k in knobs],
                                   str(row["seeds"]), _fmt(row["score_mean"]),

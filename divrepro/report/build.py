@@ -118,8 +118,14 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True) -> 
             atomic_write_text(tables_dir / name, text)
             written.append(tables_dir / name)
 
-    images = (figures.heatmaps(runs, figs_dir) + figures.learning_curves(runs, figs_dir)
-              + figures.mujoco_curves(runs, figs_dir) + figures.atari_curves(runs, figs_dir))
+    images = []
+    for reading in readings(runs):  # Fig. 2 and the diversity evidence, per input reading
+        part = [r for r in runs if r.section == "gridworld" and r.reading == reading]
+        suffix = "" if reading == "scaled" else f"_{reading}"
+        images += (figures.heatmaps(part, figs_dir, suffix)
+                   + figures.learning_curves(part, figs_dir, suffix=suffix)
+                   + figures.diversity_evidence(part, figs_dir, suffix=suffix))
+    images += figures.mujoco_curves(runs, figs_dir) + figures.atari_curves(runs, figs_dir)
     written += images
 
     if not pages:

@@ -37,8 +37,9 @@ def _method_order(methods: list[str]) -> list[str]:
     return known + sorted(set(methods) - set(known))
 
 
-def heatmaps(runs: list[Run], out_dir: Path) -> list[Path]:
-    """One figure per (reward, size): methods side by side, a log colour scale shared in it."""
+def heatmaps(runs: list[Run], out_dir: Path, suffix: str = "") -> list[Path]:
+    """One figure per (reward, size): methods side by side, a log colour scale shared in it.
+    ``suffix`` tells apart the input readings' figures (``_raw``)."""
     written = []
     for (reward, size), by_method in sorted(_gridworld_groups(runs).items()):
         methods = _method_order(list(by_method))
@@ -63,16 +64,22 @@ def heatmaps(runs: list[Run], out_dir: Path) -> list[Path]:
             ax.plot([0], [0], "s", color="white", markersize=4)
             ax.plot([size - 1], [size - 1], "*", color="red", markersize=8)
         fig.colorbar(im, ax=axes[0].tolist(), shrink=0.85, label="visits (summed over seeds)")
-        fig.suptitle(f"State visitation, {reward} {size}x{size} (start: white square, goal: red "
-                     "star, deceptive area dashed, never visited: black)", fontsize=10)
-        path = out_dir / f"heatmap_{reward}_{size}.png"
+        fig.suptitle(f"State visitation, {reward} {size}x{size}{_reading(suffix)} (start: white "
+                     "square, goal: red star, deceptive area dashed, never visited: black)",
+                     fontsize=10)
+        path = out_dir / f"heatmap_{reward}_{size}{suffix}.png"
         fig.savefig(path, dpi=110, bbox_inches="tight")
         plt.close(fig)
         written.append(path)
     return written
 
 
-def learning_curves(runs: list[Run], out_dir: Path, points: int = 100) -> list[Path]:
+def _reading(suffix: str) -> str:
+    return f", {suffix.lstrip('_')} input" if suffix else ""
+
+
+def learning_curves(runs: list[Run], out_dir: Path, points: int = 100, suffix: str = ""
+                    ) -> list[Path]:
     """Median and IQR over seeds of the last-ten-episode average return, one panel per cell."""
     groups = _gridworld_groups(runs)
     if not groups:
@@ -104,10 +111,54 @@ def learning_curves(runs: list[Run], out_dir: Path, points: int = 100) -> list[P
             ax.set_ylim(-0.05, 1.05)
             if by_method:
                 ax.legend(fontsize=7, loc="upper left")
-    fig.suptitle("Gridworld: median and IQR over seeds\nof the last-10-episode return",
-                 fontsize=10)
+    fig.suptitle(f"Gridworld{_reading(suffix)}: median and IQR over seeds\nof the "
+                 "last-10-episode return", fontsize=10)
     fig.tight_layout()
-    path = out_dir / "gridworld_curves.png"
+    path = out_dir / f"gridworld_curves{suffix}.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return [path]
+
+
+def diversity_evidence(runs: list[Run], out_dir: Path, points: int = 50, suffix: str = ""
+                       ) -> list[Path]:
+    """What the diversity term did, per cell: the median over seeds of its gradient share and of
+    the share of updates with alpha at its floor, against env steps; the dotted line ends the
+    exploration phase of activity.py."""
+    from divrepro.activity import GRAD_SHARE_MIN, PHASE
+
+    groups = {k: v for k, v in _gridworld_groups(runs).items()
+              if any("grad_share" in r.progress for rs in v.values() for r in rs)}
+    if not groups:
+        return []
+    keys = sorted(groups)
+    fig, axes = panel_grid(len(keys), (4.2, 3.2), max_cols=3)
+    for ax, (reward, size) in zip(axes, keys):
+        for m, seeds in sorted(groups[(reward, size)].items()):
+            seeds = [r for r in seeds if "grad_share" in r.progress
+                     and r.progress["grad_share"].notna().any()]
+            if not seeds:
+                continue
+            total = max(int(r.result.get("steps", 0)) for r in seeds)
+            grid = np.linspace(0, total, points)
+            for col, style in (("grad_share", "-"), ("alpha_floor_share", "--")):
+                curves = np.stack([curve_on_grid(
+                    r.progress["step"].to_numpy(),
+                    r.progress[col].astype(float).ffill().fillna(0).to_numpy(), grid)
+                    for r in seeds])
+                ax.plot(grid, np.median(curves, axis=0), style, color=COLORS.get(m),
+                        label=f"{METHOD_LABELS.get(m, m)}: {col}")
+            ax.axvline(PHASE * total, color="gray", linestyle=":", linewidth=1)
+        ax.axhline(GRAD_SHARE_MIN, color="red", linewidth=0.6)
+        ax.set_title(f"{reward} {size}x{size}", fontsize=10)
+        ax.set_xlabel("env steps")
+        ax.set_ylim(-0.05, 1.05)
+        ax.legend(fontsize=6)
+    fig.suptitle(f"Diversity term{_reading(suffix)}: median over seeds of its gradient share "
+                 "(solid; red line: the 1% threshold) and of alpha at its floor (dashed)",
+                 fontsize=9)
+    fig.tight_layout()
+    path = out_dir / f"gridworld_diversity{suffix}.png"
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return [path]

@@ -19,6 +19,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from divrepro.activity import active_share, cell_activity  # noqa: E402
+from divrepro.runs.tune import KNOBS  # noqa: E402
 
 
 def member_score(path: Path) -> tuple[float | None, float | None]:
@@ -63,6 +64,20 @@ def sensitivity_frame(members: list[tuple[dict[str, Any], int, Path]]) -> pd.Dat
                     "active_share": median_share,
                     "active": active})
     return pd.DataFrame(out)
+
+
+def choose_setting(df: pd.DataFrame, diversity: bool) -> tuple[dict[str, Any], bool]:
+    """The tuning protocol's choice (REPRODUCE.md): the highest mean score; for a diversity
+    method only among active settings when any is active. Ties: the first row (directory
+    names in sorted order). Returns (the setting's knobs, whether it was active)."""
+    rows = df[df["score_mean"].notna()]
+    if diversity and (rows["active"] == True).any():  # noqa: E712 (a column of objects)
+        rows = rows[rows["active"] == True]  # noqa: E712
+    elif diversity:
+        rows = rows[rows["active_share"] == rows["active_share"].max()]
+    best = rows.iloc[int(np.argmax(rows["score_mean"].to_numpy()))]
+    knobs = {k: best[k] for k in df.columns if k in KNOBS and pd.notna(best[k])}
+    return knobs, bool(best["active"]) if diversity else True
 
 
 def write_sensitivity(df: pd.DataFrame, knobs: list[str], out_dir: Path, title: str
