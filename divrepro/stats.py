@@ -52,6 +52,23 @@ def bootstrap_diff_ci(
     return float(np.quantile(d, tail)), float(np.quantile(d, 1.0 - tail))
 
 
+def stratified_diff_ci(
+    strata: list[tuple[np.ndarray, np.ndarray]], n_boot: int = 10_000, level: float = 0.95,
+    seed: int = 0,
+) -> tuple[float, float, float]:
+    """The mean over strata of mean(a) - mean(b), with a percentile bootstrap CI that
+    resamples seeds within each group of each stratum: [((n_a,), (n_b,)), ...] ->
+    (estimate, lo, hi)."""
+    rng = np.random.default_rng(seed)
+    est = float(np.mean([a.mean() - b.mean() for a, b in strata]))
+    boots = np.zeros(n_boot)
+    for a, b in strata:
+        boots += (rng.choice(a, (n_boot, len(a))).mean(1) - rng.choice(b, (n_boot, len(b))).mean(1))
+    boots /= len(strata)
+    tail = (1 - level) / 2
+    return est, float(np.quantile(boots, tail)), float(np.quantile(boots, 1 - tail))
+
+
 def permutation_test(a: np.ndarray, b: np.ndarray, n_perm: int = 20_000, seed: int = 0) -> float:
     """One-sided p-value for mean(a) > mean(b) by permuting group labels.
 

@@ -37,3 +37,14 @@ def test_bootstrap_intervals():
 def test_median_iqr_ignores_missing_seeds():
     med, lo, hi = median_iqr(np.array([[1.0, np.nan], [3.0, 2.0], [2.0, np.nan]]))
     assert med.tolist() == [2.0, 2.0] and lo[0] == 1.5 and hi[0] == 2.5
+
+
+def test_stratified_diff_ci_by_hand():
+    from divrepro.stats import stratified_diff_ci
+
+    a1, b1 = np.array([1.0, 1.0]), np.array([0.0, 0.0])
+    a2, b2 = np.array([0.5, 0.5]), np.array([0.5, 0.5])
+    est, lo, hi = stratified_diff_ci([(a1, b1), (a2, b2)])
+    assert est == 0.5 and lo == hi == 0.5  # no spread within groups: a point interval
+    est, lo, hi = stratified_diff_ci([(np.array([0.0, 1.0]), np.array([0.0, 0.0]))])
+    assert est == 0.5 and lo == 0.0 and hi == 1.0

@@ -64,7 +64,7 @@ def root(
 
 
 @app.command()
-@run_options(5, 10_000)
+@run_options(10, 10_000)
 @GRID_CELLS
 def gridworld(
     cells: SimpleNamespace,

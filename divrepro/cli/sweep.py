@@ -33,7 +33,7 @@ SHARED = "Shared runs directory."
 
 @sweep_app.command("gridworld")
 @LAUNCH
-@run_options(5, 10_000, runs_help=SHARED)
+@run_options(10, 10_000, runs_help=SHARED)
 @GRID_CELLS
 def sweep_gridworld(cells: SimpleNamespace, run: SimpleNamespace,
                     launch: SimpleNamespace) -> None:

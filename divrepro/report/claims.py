@@ -18,7 +18,12 @@ import pandas as pd
 from divrepro.activity import INACTIVE, cell_activity
 from divrepro.paper import TABLE1
 from divrepro.report.load import Run
-from divrepro.stats import bootstrap_ci, bootstrap_diff_ci, permutation_test
+from divrepro.stats import (
+    bootstrap_ci,
+    bootstrap_diff_ci,
+    permutation_test,
+    stratified_diff_ci,
+)
 
 TOLERANCE = 0.1
 
@@ -112,6 +117,17 @@ def claim_frame(runs: list[Run], reading: str = "scaled") -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def sparse_strata(runs: list[Run], baseline: str, reading: str = "scaled"
+                  ) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(Div-DQN, baseline) seed values of each sparse size whose Div-DQN term was active."""
+    values = seed_values(runs, reading)
+    active = cell_active(runs, reading)
+    return [(values[("sparse", s, "div-dqn")], values[("sparse", s, baseline)])
+            for s in sorted({k[1] for k in values if k[0] == "sparse"})
+            if ("sparse", s, "div-dqn") in values and ("sparse", s, baseline) in values
+            and active.get(("sparse", s, "div-dqn")) is not False]
+
+
 def pooled_sparse_p(runs: list[Run], baseline: str, n_perm: int = 20_000,
                     reading: str = "scaled") -> float | None:
     """Stratified permutation test over the sparse cells whose Div-DQN term was active:
@@ -119,12 +135,7 @@ def pooled_sparse_p(runs: list[Run], baseline: str, n_perm: int = 20_000,
 
     Statistic: the sum over sizes of mean(Div-DQN) - mean(baseline). One-sided p-value.
     """
-    values = seed_values(runs, reading)
-    active = cell_active(runs, reading)
-    strata = [(values[("sparse", s, "div-dqn")], values[("sparse", s, baseline)])
-              for s in sorted({k[1] for k in values if k[0] == "sparse"})
-              if ("sparse", s, "div-dqn") in values and ("sparse", s, baseline) in values
-              and active.get(("sparse", s, "div-dqn")) is not False]
+    strata = sparse_strata(runs, baseline, reading)
     if not strata:
         return None
     rng = np.random.default_rng(0)
@@ -168,6 +179,12 @@ def claims_markdown(runs: list[Run]) -> str:
                 "permutation test, one-sided):"]
         for base in ("dqn", "noisy-dqn"):
             p = pooled_sparse_p(runs, base, reading=reading)
-            out.append(f"- Div-DQN > {base}: p = {'-' if p is None else f'{p:.4f}'}")
+            strata = sparse_strata(runs, base, reading)
+            if p is None or not strata:
+                out.append(f"- Div-DQN > {base}: no active sparse cell")
+                continue
+            est, lo, hi = stratified_diff_ci(strata)
+            out.append(f"- Div-DQN > {base}: mean difference over {len(strata)} sparse "
+                       f"size(s) {est:+.3f} (95% CI {lo:+.3f}, {hi:+.3f}), p = {p:.4f}")
         out.append("")
     return "\n".join(out) + "\n"

@@ -71,6 +71,8 @@ def choose_setting(df: pd.DataFrame, diversity: bool) -> tuple[dict[str, Any], b
     method only among active settings when any is active. Ties: the first row (directory
     names in sorted order). Returns (the setting's knobs, whether it was active)."""
     rows = df[df["score_mean"].notna()]
+    if rows.empty:
+        raise ValueError("no finished tuning run to choose from")
     if diversity and (rows["active"] == True).any():  # noqa: E712 (a column of objects)
         rows = rows[rows["active"] == True]  # noqa: E712
     elif diversity:

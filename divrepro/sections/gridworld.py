@@ -26,8 +26,14 @@ OBS_ENCODINGS = ("scaled", "raw")
 # the tuning seeds (REPRODUCE.md, "Tuning protocol"); a method not listed keeps DQNConfig's
 # defaults. Keys are `divrepro tune --grid` knobs (runs/tune.py).
 PRESETS: dict[str, dict[str, dict[str, Any]]] = {
-    "scaled": {},
-    "raw": {},
+    "scaled": {  # tuned on deceptive-50, seeds 1000-1002
+        "dqn": {"lr": 1e-4, "eps_fraction": 0.3},
+        "div-dqn": {"rule": "fixed", "alpha0": 0.1, "c": 0.01},
+    },
+    "raw": {  # tuned on sparse-50, seeds 1000-1002
+        "dqn": {"lr": 1e-4, "eps_fraction": 0.3},
+        "div-dqn": {"rule": "fixed", "alpha0": 0.1, "c": 0.01},
+    },
 }
 
 
@@ -64,7 +70,7 @@ class Gridworld(Section):
     name = "gridworld"
     methods = METHODS
     default_methods = ("dqn", "noisy-dqn", "div-dqn")
-    default_seeds = 5
+    default_seeds = 10
 
     def steps(self, budget: str, cell: str) -> int:
         """``paper``: 2,000 x size env steps per seed (the paper gives no budget); ``smoke``

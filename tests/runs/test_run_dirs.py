@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from divrepro import runs
+from divrepro.core.diagnostics import DIAGNOSTIC_COLUMNS
 from divrepro.core.errors import UserError
 from divrepro.sections.gridworld import run_cell
 
@@ -19,7 +20,8 @@ def test_run_contract_skip_and_refuse(tmp_path):
     visits = np.load(d / "visits.npy")
     assert visits.dtype == np.int64 and visits.shape == (6, 6) and visits.sum() > 300
     header = (d / "progress.csv").read_text().splitlines()[0].split(",")
-    assert header == list(runs.PROGRESS_COLUMNS)
+    # the common columns, the diversity diagnostics (empty for DQN), wall_time last
+    assert header == [*runs.PROGRESS_COLUMNS[:-1], *DIAGNOSTIC_COLUMNS, "wall_time"]
 
     before = (d / "progress.csv").read_bytes()
     again = run_cell(tmp_path, "sparse", 6, "dqn", [0, 1], "smoke", steps=300)
