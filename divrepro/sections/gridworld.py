@@ -28,10 +28,12 @@ OBS_ENCODINGS = ("scaled", "raw")
 PRESETS: dict[str, dict[str, dict[str, Any]]] = {
     "scaled": {  # tuned on deceptive-50, seeds 1000-1002
         "dqn": {"lr": 1e-4, "eps_fraction": 0.3},
+        "noisy-dqn": {"lr": 1e-4, "sigma0": 0.25},
         "div-dqn": {"rule": "fixed", "alpha0": 0.1, "c": 0.01},
     },
     "raw": {  # tuned on sparse-50, seeds 1000-1002
         "dqn": {"lr": 1e-4, "eps_fraction": 0.3},
+        "noisy-dqn": {"lr": 1e-4, "sigma0": 0.25},
         "div-dqn": {"rule": "fixed", "alpha0": 0.1, "c": 0.01},
     },
 }
