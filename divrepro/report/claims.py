@@ -53,7 +53,8 @@ def cell_active(runs: list[Run], reading: str = "scaled"
 
 
 def readings(runs: list[Run]) -> list[str]:
-    return sorted({r.reading for r in runs if r.section == "gridworld"}) or ["scaled"]
+    found = {r.reading for r in runs if r.section == "gridworld"}
+    return sorted(found, key=lambda r: (r != "scaled", r)) or ["scaled"]
 
 
 def verdict(

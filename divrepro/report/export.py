@@ -18,8 +18,14 @@ from divrepro.runs import atomic_write_bytes
 
 
 def export_runs(runs_dir: Path, out: Path) -> int:
-    """Copy every finished run below ``runs_dir`` to the same relative path below ``out``."""
-    runs = find_runs(runs_dir)
+    """Copy every finished run below ``runs_dir`` (tuning runs and their sensitivity tables
+    and figures included) to the same relative path below ``out``."""
+    runs = find_runs(runs_dir, tuning=True)
+    tables = [*Path(runs_dir).rglob("sensitivity.csv"), *Path(runs_dir).rglob("sensitivity.png")]
+    for table in tables:
+        dest = Path(out) / table.relative_to(runs_dir)
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(table, dest)
     for run in runs:
         dest = Path(out) / run.path.relative_to(runs_dir)
         dest.mkdir(parents=True, exist_ok=True)

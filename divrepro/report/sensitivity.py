@@ -30,7 +30,8 @@ def member_score(path: Path) -> tuple[float | None, float | None]:
     score = result.get("last10_success")
     if score is None:
         score = result.get("last10_return")
-    progress = pd.read_csv(path / "progress.csv")
+    csv = path / "progress.csv"
+    progress = pd.read_csv(csv if csv.exists() else path / "progress.csv.gz")
     return score, active_share(progress, int(result["steps"]))
 
 
@@ -38,7 +39,8 @@ def tuned_members(method_dir: Path) -> list[tuple[dict[str, Any], int, Path]]:
     """Every member run under ``<runs-dir>/tune/<section>/<cell>/<method>/``, from all the
     ``divrepro tune`` calls that wrote there: (setting, seed, path)."""
     out = []
-    for cfg in sorted(Path(method_dir).glob("*/seed-*/config.json")):
+    for cfg in sorted(Path(method_dir).glob("*/seed-*/config.json"),
+                      key=lambda p: (p.parent.parent.name, int(p.parent.name[5:]))):
         run = json.loads(cfg.read_text())["run"]
         out.append((run["tune"]["setting"], int(run["seed"]), cfg.parent))
     return out

@@ -34,7 +34,7 @@ def table1_frame(runs: list[Run]) -> pd.DataFrame:
         if len(ret):
             values.setdefault(key, []).append(float(ret[-10:].mean()))
             shares.setdefault(key, []).append(run.active_share())
-    readings = sorted({k[0] for k in values}) or ["scaled"]
+    readings = sorted({k[0] for k in values}, key=lambda r: (r != "scaled", r)) or ["scaled"]
     keys = set(values) | {(r, *k) for r in readings for k in TABLE1}
     sizes = sorted({k[2] for k in keys} | set(GRIDWORLD_SIZES))
     methods = list(GRIDWORLD_METHODS) + sorted({k[3] for k in keys} - set(GRIDWORLD_METHODS))

@@ -1,0 +1,63 @@
+"""The report's verdicts on hand-made runs: the rules, and inactive Div cells set apart."""
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from divrepro.activity import INACTIVE
+from divrepro.report.claims import sparse_strata, verdict, verdict_frame
+from divrepro.report.load import Run
+from divrepro.report.table1 import table1_frame
+
+
+def _run(method: str, reward: str, size: int, seed: int, last10: float,
+         grad_share: float | None = None, obs: str = "scaled") -> Run:
+    env = {"reward": reward, "size": size, **({"obs": obs} if obs != "scaled" else {})}
+    progress = pd.DataFrame({"step": np.arange(1, 11) * 100, "return": np.full(10, last10)})
+    if grad_share is not None:
+        progress["updates"] = 100
+        progress["grad_share"] = grad_share
+        progress["alpha_floor_share"] = 0.0
+    return Run(Path("."), {"section": "gridworld", "env": env, "method": method, "seed": seed},
+               progress, {"steps": 1_000})
+
+
+def _cell(method, last10s, grad_share=None, reward="sparse", size=50, obs="scaled"):
+    return [_run(method, reward, size, k, v, grad_share, obs) for k, v in enumerate(last10s)]
+
+
+def test_verdict_rules_by_hand():
+    col_paper = {"dqn": 0.3, "noisy-dqn": 0.4, "div-dqn": 1.0}
+    ours = np.array([0.95, 1.0, 1.0])
+    assert verdict(ours, 1.0, {"div-dqn": 0.98}, col_paper, "div-dqn") == "reproduced"
+    far = np.array([0.5, 0.5, 0.5])
+    # not within 0.1 and a point interval: partly only if Div-DQN is best in both columns
+    assert verdict(far, 1.0, {"div-dqn": 0.5, "dqn": 0.2}, col_paper, "div-dqn") == "partly"
+    assert verdict(far, 1.0, {"div-dqn": 0.5, "dqn": 0.9}, col_paper, "div-dqn") == "not"
+    # a baseline far from the paper but not above Div-DQN: partly
+    assert verdict(far, 0.0, {"div-dqn": 0.6, "dqn": 0.5}, col_paper, "dqn") == "partly"
+    assert verdict(far, 0.0, {"div-dqn": 0.4, "dqn": 0.5}, col_paper, "dqn") == "not"
+
+
+def test_inactive_div_cells_get_no_verdict_and_leave_the_pooled_test():
+    runs = (_cell("dqn", [0.3, 0.3, 0.3]) + _cell("noisy-dqn", [0.4, 0.4, 0.4])
+            + _cell("div-dqn", [1.0, 1.0, 1.0], grad_share=0.001))  # below the 1% threshold
+    v = verdict_frame(runs).set_index(["reward", "size", "method"])
+    assert v.loc[("sparse", 50, "div-dqn"), "verdict"] == INACTIVE
+    assert v.loc[("sparse", 50, "dqn"), "verdict"] == "reproduced"
+    assert sparse_strata(runs, "dqn") == []
+    active = runs[:6] + _cell("div-dqn", [1.0, 1.0, 1.0], grad_share=0.5)
+    assert verdict_frame(active).set_index(["reward", "size", "method"]).loc[
+        ("sparse", 50, "div-dqn"), "verdict"] == "reproduced"
+    assert len(sparse_strata(active, "dqn")) == 1
+
+
+def test_table1_keeps_the_readings_apart_with_active_shares():
+    runs = (_cell("div-dqn", [1.0, 0.0], grad_share=0.5)
+            + _cell("div-dqn", [0.0, 0.0], grad_share=0.0, obs="raw"))
+    df = table1_frame(runs).set_index(["reading", "reward", "size", "method"])
+    scaled = df.loc[("scaled", "sparse", 50, "div-dqn")]
+    raw = df.loc[("raw", "sparse", 50, "div-dqn")]
+    assert scaled["n_seeds"] == 2 and scaled["mean"] == 0.5 and scaled["active_share"] == 1.0
+    assert raw["mean"] == 0.0 and raw["active"] == False  # noqa: E712
