@@ -34,8 +34,8 @@ def tune_gridworld(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = No
         tuned_members,
         write_sensitivity,
     )
-    from divrepro.runs.tune import KNOBS, TUNING_SEED_START, parse_grid, tune_cell
     from divrepro.sections.gridworld import SECTION
+    from divrepro.tuning import KNOBS, TUNING_SEED_START, parse_grid, tune_cell
 
     check_checkpoint_every(run.checkpoint_every)
     knobs = parse_grid(grid or [])

@@ -19,7 +19,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from divrepro.activity import active_share, cell_activity  # noqa: E402
-from divrepro.runs.tune import KNOBS  # noqa: E402
+from divrepro.tuning import KNOBS  # noqa: E402
 
 
 def member_score(path: Path) -> tuple[float | None, float | None]:

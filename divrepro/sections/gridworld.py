@@ -24,7 +24,7 @@ OBS_ENCODINGS = ("scaled", "raw")
 
 # The settings each method runs with under each input reading: what `divrepro tune` chose on
 # the tuning seeds (REPRODUCE.md, "Tuning protocol"); a method not listed keeps DQNConfig's
-# defaults. Keys are `divrepro tune --grid` knobs (runs/tune.py).
+# defaults. Keys are `divrepro tune --grid` knobs (divrepro/tuning.py).
 PRESETS: dict[str, dict[str, dict[str, Any]]] = {
     "scaled": {  # tuned on deceptive-50, seeds 1000-1002
         "dqn": {"lr": 1e-4, "eps_fraction": 0.3},
@@ -82,7 +82,7 @@ class Gridworld(Section):
     def config(self, cell: str, method: str, total_steps: int, obs: str = "scaled",
                **options: Any) -> DQNConfig:
         """DQNConfig's defaults with the method's preset for the input reading ``obs``."""
-        from divrepro.runs.tune import apply_point
+        from divrepro.tuning import apply_point
 
         cfg = DQNConfig(method=method, total_steps=total_steps,
                         learning_starts=learning_starts_for(total_steps))
