@@ -35,7 +35,7 @@ def tune_gridworld(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = No
         write_sensitivity,
     )
     from divrepro.sections.gridworld import SECTION
-    from divrepro.tuning import KNOBS, TUNING_SEED_START, parse_grid, tune_cell
+    from divrepro.tuning import KNOBS, TUNING_SEED_START, grid_points, parse_grid, tune_cell
 
     check_checkpoint_every(run.checkpoint_every)
     knobs = parse_grid(grid or [])
@@ -48,9 +48,7 @@ def tune_gridworld(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = No
     selection = SimpleNamespace(**{**vars(run), "seeds": None, "seed": seed,
                                    "runs_dir": run.runs_dir / "tune"})
     names, methods, seeds, options = gridworld_selection(cells, selection)
-    n_points = 1
-    for values in knobs.values():
-        n_points *= len(values)
+    n_points = len(grid_points(knobs))
     table = Table(title=f"Tuning: mean last-10 success over seeds {seeds[0]}-{seeds[-1]}")
     for col in ("cell", "method", *knobs, "seeds", "score", "active share"):
         table.add_column(col)

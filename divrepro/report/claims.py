@@ -48,7 +48,7 @@ def seed_values(runs: list[Run], reading: str = "scaled"
 def cell_active(runs: list[Run], reading: str = "scaled"
                 ) -> dict[tuple[str, int, str], bool | None]:
     """Per cell: whether its diversity term was active (activity.py); None for a baseline."""
-    return {k: cell_activity([r.active_share() for r in rs])[1]
+    return {k: cell_activity([r.active_share for r in rs])[1]
             for k, rs in _cells(runs, reading).items()}
 
 
@@ -129,14 +129,10 @@ def sparse_strata(runs: list[Run], baseline: str, reading: str = "scaled"
             and active.get(("sparse", s, "div-dqn")) is not False]
 
 
-def pooled_sparse_p(runs: list[Run], baseline: str, n_perm: int = 20_000,
-                    reading: str = "scaled") -> float | None:
-    """Stratified permutation test over the sparse cells whose Div-DQN term was active:
-    labels are permuted within each size.
-
-    Statistic: the sum over sizes of mean(Div-DQN) - mean(baseline). One-sided p-value.
-    """
-    strata = sparse_strata(runs, baseline, reading)
+def stratified_permutation_p(strata: list[tuple[np.ndarray, np.ndarray]],
+                             n_perm: int = 20_000) -> float | None:
+    """Labels permuted within each stratum; statistic: the sum over strata of
+    mean(Div-DQN) - mean(baseline). One-sided p-value, None without strata."""
     if not strata:
         return None
     rng = np.random.default_rng(0)
@@ -179,9 +175,9 @@ def claims_markdown(runs: list[Run]) -> str:
         out += ["", "Pooled over the sparse grids with an active Div-DQN term (stratified "
                 "permutation test, one-sided):"]
         for base in ("dqn", "noisy-dqn"):
-            p = pooled_sparse_p(runs, base, reading=reading)
             strata = sparse_strata(runs, base, reading)
-            if p is None or not strata:
+            p = stratified_permutation_p(strata)
+            if p is None:
                 out.append(f"- Div-DQN > {base}: no active sparse cell")
                 continue
             est, lo, hi = stratified_diff_ci(strata)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,6 +39,7 @@ class Run:
         """The gridworld's input reading (``scaled`` unless config.json records ``raw``)."""
         return self.spec.get("env", {}).get("obs", "scaled")
 
+    @functools.cached_property
     def active_share(self) -> float | None:
         """The diversity term's active share over the exploration phase (activity.py)."""
         from divrepro.activity import active_share

@@ -18,7 +18,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from divrepro.activity import active_share, cell_activity  # noqa: E402
+from divrepro.activity import cell_activity  # noqa: E402
+from divrepro.report.load import load_run  # noqa: E402
 from divrepro.tuning import KNOBS  # noqa: E402
 
 
@@ -26,13 +27,11 @@ def member_score(path: Path) -> tuple[float | None, float | None]:
     """(last-ten score, active share) of one finished member run, (None, None) if unfinished."""
     if not (path / "result.json").exists():
         return None, None
-    result = json.loads((path / "result.json").read_text())
-    score = result.get("last10_success")
+    run = load_run(path)
+    score = run.result.get("last10_success")
     if score is None:
-        score = result.get("last10_return")
-    csv = path / "progress.csv"
-    progress = pd.read_csv(csv if csv.exists() else path / "progress.csv.gz")
-    return score, active_share(progress, int(result["steps"]))
+        score = run.result.get("last10_return")
+    return score, run.active_share
 
 
 def tuned_members(method_dir: Path) -> list[tuple[dict[str, Any], int, Path]]:

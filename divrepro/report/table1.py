@@ -33,7 +33,7 @@ def table1_frame(runs: list[Run]) -> pd.DataFrame:
         ret = run.progress["return"].to_numpy()
         if len(ret):
             values.setdefault(key, []).append(float(ret[-10:].mean()))
-            shares.setdefault(key, []).append(run.active_share())
+            shares.setdefault(key, []).append(run.active_share)
     readings = sorted({k[0] for k in values}, key=lambda r: (r != "scaled", r)) or ["scaled"]
     keys = set(values) | {(r, *k) for r in readings for k in TABLE1}
     sizes = sorted({k[2] for k in keys} | set(GRIDWORLD_SIZES))
