@@ -32,8 +32,21 @@ class LeanAdam:
         # the padded length each parameter is updated in: the next multiple of min_block
         self.lengths = [-(-p.numel() // min_block) * min_block for p in self.params]
         self.small = [i for i, p in enumerate(self.params) if self.lengths[i] != p.numel()]
-        self.exp_avgs = [torch.zeros_like(p) for p in self.params]
-        self.exp_avg_sqs = [torch.zeros_like(p) for p in self.params]
+        # A padded tensor's Adam moments live in padded buffers for good (exp_avgs /
+        # exp_avg_sqs hold views of their real part), so a step pads only the parameters and
+        # gradients. The rest keep zeros_like's memory format (channels-last convolutions).
+        self._avg_bufs: dict[int, torch.Tensor] = {}
+        self._sq_bufs: dict[int, torch.Tensor] = {}
+        self.exp_avgs, self.exp_avg_sqs = [], []
+        for i, p in enumerate(self.params):
+            if i in self.small:
+                self._avg_bufs[i] = torch.zeros(self.lengths[i], device=p.device, dtype=p.dtype)
+                self._sq_bufs[i] = torch.zeros_like(self._avg_bufs[i])
+                self.exp_avgs.append(self._avg_bufs[i][: p.numel()].view_as(p))
+                self.exp_avg_sqs.append(self._sq_bufs[i][: p.numel()].view_as(p))
+            else:
+                self.exp_avgs.append(torch.zeros_like(p))
+                self.exp_avg_sqs.append(torch.zeros_like(p))
         self.steps = [torch.zeros((), device=p.device) for p in self.params]
 
     def zero_grad(self) -> None:
@@ -56,18 +69,15 @@ class LeanAdam:
         else:
             params = [self._padded(i, p.data) for i, p in enumerate(self.params)]
             grads = [self._padded(i, p.grad) for i, p in enumerate(self.params)]
-            avgs = [self._padded(i, m) for i, m in enumerate(self.exp_avgs)]
-            sqs = [self._padded(i, v) for i, v in enumerate(self.exp_avg_sqs)]
+            avgs = [self._avg_bufs.get(i, m) for i, m in enumerate(self.exp_avgs)]
+            sqs = [self._sq_bufs.get(i, v) for i, v in enumerate(self.exp_avg_sqs)]
         _functional_adam(
             params, grads, avgs, sqs, [], self.steps, fused=True, amsgrad=False, beta1=0.9,
             beta2=0.999, lr=self.lr, weight_decay=0.0, eps=self.eps, maximize=False,
             has_complex=False,
         )
-        for i in small:  # copy the padded results back into the real tensors
-            n = self.params[i].numel()
-            self.params[i].data.view(-1).copy_(params[i][:n])
-            self.exp_avgs[i].view(-1).copy_(avgs[i][:n])
-            self.exp_avg_sqs[i].view(-1).copy_(sqs[i][:n])
+        for i in small:  # copy the padded parameters back into the real tensors
+            self.params[i].data.view(-1).copy_(params[i][: self.params[i].numel()])
 
     def state_dict(self) -> dict[str, list[torch.Tensor]]:
         return {"exp_avgs": self.exp_avgs, "exp_avg_sqs": self.exp_avg_sqs, "steps": self.steps}
