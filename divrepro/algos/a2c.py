@@ -25,6 +25,7 @@ from torch.nn import functional as F
 
 from divrepro.algos.cnn import ActorCritic
 from divrepro.algos.icm import ICM
+from divrepro.core import rng
 from divrepro.core.config import DiversityConfig, MethodConfig
 from divrepro.core.noisy import reset_noise
 from divrepro.core.trainer import Trainer
@@ -115,17 +116,19 @@ class A2CTrainer(Trainer):
         self.env = make_env(cfg.num_envs)
         self.shape = obs_shape(self.env)
         self.n_actions = int(self.env.single_action_space.n)
-        torch.manual_seed(seed)
-        self.model = ActorCritic(self.shape, self.n_actions, noisy=cfg.method == "noisy-a2c").to(
-            self.device)
+        with rng.torch_init(seed):  # default initialisers draw from the seed's INIT stream
+            self.model = ActorCritic(self.shape, self.n_actions,
+                                     noisy=cfg.method == "noisy-a2c").to(self.device)
+            self.icm = ICM(self.shape, self.n_actions).to(self.device) if cfg.method == (
+                "curiosity-a2c") else None
         self.opt = torch.optim.RMSprop(self.model.parameters(), lr=cfg.lr, alpha=cfg.rms_alpha,
                                        eps=cfg.rms_eps, foreach=True)
-        self.icm = ICM(self.shape, self.n_actions).to(self.device) if cfg.method == (
-            "curiosity-a2c") else None
         self.icm_opt = torch.optim.Adam(self.icm.parameters(), lr=cfg.icm_lr) if self.icm else None
         self.priors: deque[tuple[ActorCritic, float]] = deque(maxlen=cfg.n_priors)
         self.recent_returns: deque[float] = deque(maxlen=cfg.performance_episodes)
-        self.gen = torch.Generator().manual_seed(seed + 7)
+        # actions are sampled from RANDOM_ACTION; Noisy-A2C's noise from NOISE (core/rng.py)
+        self.gen = rng.torch_stream(seed, rng.RANDOM_ACTION)
+        self.noise_gen = rng.torch_stream(seed, rng.NOISE)
         self.alpha = float(cfg.initial_alpha(1)[0])
         self.last_distance = float("nan")
         self.updates, self.episodes = 0, 0
@@ -218,7 +221,7 @@ class A2CTrainer(Trainer):
     def advance(self) -> None:
         """One rollout of every env, then one update."""
         if self.cfg.method == "noisy-a2c":
-            reset_noise(self.model, self.gen)
+            reset_noise(self.model, self.noise_gen)
         self.update(self.rollout())
 
     def _log(self, ret: float, length: int) -> None:
@@ -236,6 +239,7 @@ class A2CTrainer(Trainer):
         st = {"model": self.model.state_dict(), "opt": self.opt.state_dict(),
               "priors": [(p.state_dict(), perf) for p, perf in self.priors],
               "recent_returns": list(self.recent_returns), "gen": self.gen.get_state(),
+              "noise_gen": self.noise_gen.get_state(),
               "alpha": self.alpha, "last_distance": self.last_distance,
               "episodes": self.episodes, "updates": self.updates}
         if self.icm is not None:
@@ -253,6 +257,7 @@ class A2CTrainer(Trainer):
             self.priors.append((prior, perf))
         self.recent_returns = deque(st["recent_returns"], maxlen=self.cfg.performance_episodes)
         self.gen.set_state(st["gen"])
+        self.noise_gen.set_state(st["noise_gen"])
         self.alpha, self.last_distance = st["alpha"], st["last_distance"]
         self.episodes, self.updates = st["episodes"], st["updates"]
         if self.icm is not None:

@@ -35,7 +35,7 @@ class DDPGTrainer(Trainer):
                                      action_dim=act_dim)
         self.streams = {"replay": rng.SeedStreams(seeds, rng.REPLAY, (cfg.batch_size,)),
                         "ou": rng.SeedStreams(seeds, rng.NOISE, (act_dim,), kind="normal")}
-        self.perturb_rngs = [np.random.default_rng([s, rng.PERTURB]) for s in seeds]
+        self.perturb_rngs = [rng.numpy_stream(s, rng.PERTURB) for s in seeds]
         self.obs = np.stack([e.reset(seed=s)[0] for e, s in zip(self.envs, seeds)]).astype(
             np.float32)
         self.ou = np.zeros((n, act_dim))

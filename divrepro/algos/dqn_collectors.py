@@ -209,19 +209,23 @@ class FrameDQNTrainer(DQNTrainer):
                  seed: int, device: torch.device | str = "cpu") -> None:
         env = make_env()
         shape, n_actions = obs_shape(env), int(env.single_action_space.n)
-        torch.manual_seed(seed)
-        learner = DQNLearner(
-            cfg, 1,
-            lambda: SingleNet(QNetwork(shape, n_actions, noisy=cfg.noisy, hidden=cfg.hidden[-1])),
-            ensemble=False, device=device,
-            make_icm=(lambda: ICM(shape, n_actions)) if cfg.method == "curiosity-dqn" else None)
+        with rng.torch_init(seed):  # the CNN's default initialisers draw from the INIT stream
+            learner = DQNLearner(
+                cfg, 1,
+                lambda: SingleNet(QNetwork(shape, n_actions, noisy=cfg.noisy,
+                                           hidden=cfg.hidden[-1])),
+                ensemble=False, device=device,
+                make_icm=(lambda: ICM(shape, n_actions)) if cfg.method == "curiosity-dqn" else None)
         super().__init__(cfg, [seed], learner)
         self.seed, self.env, self.n_actions = seed, env, n_actions
         dtype = np.uint8 if len(shape) == 3 else np.float32
         self.replay = FrameReplay(min(cfg.buffer_size, cfg.total_steps), shape[1:], shape[0],
                                   n_actions, dtype)
-        self.rng = np.random.default_rng([seed, 1])
-        self.gen = torch.Generator().manual_seed(seed + 7)
+        # one named stream per purpose, as in the vector collector (core/rng.py)
+        self.eps_rng = rng.numpy_stream(seed, rng.EPSILON)
+        self.action_rng = rng.numpy_stream(seed, rng.RANDOM_ACTION)
+        self.replay_rng = rng.numpy_stream(seed, rng.REPLAY)
+        self.gen = rng.torch_stream(seed, rng.NOISE)
         self.no_prior = np.zeros(n_actions, dtype=np.float32)
         self._start_episodes()
 
@@ -236,12 +240,12 @@ class FrameDQNTrainer(DQNTrainer):
         cfg = self.cfg
         self.replay.add_state(self.obs[0], self.first)
         eps = float(self.epsilon(step)[0])
-        explore = self.rng.random() < eps
+        explore = self.eps_rng.random() < eps
         if explore and cfg.diversity is None:
             q = self.no_prior  # only Div-DQN reads Q' back: no forward pass on random steps
         else:
             q = self.learner.q_values(self.obs)[0]
-        action = int(self.rng.integers(self.n_actions)) if explore else int(q.argmax())
+        action = int(self.action_rng.integers(self.n_actions)) if explore else int(q.argmax())
         next_obs, reward, term, trunc, info = self.env.step(np.array([action]))
         done = np.logical_or(term, trunc)
         lost, ended = self.tracker.step(reward, done, info)
@@ -254,20 +258,25 @@ class FrameDQNTrainer(DQNTrainer):
     def sample(self) -> dict[str, torch.Tensor] | None:
         if self.replay.valid_indices() < self.cfg.batch_size:
             return None
-        batch = self.replay.sample(self.rng, self.cfg.batch_size)
+        batch = self.replay.sample(self.replay_rng, self.cfg.batch_size)
         if self.cfg.noisy:  # new noise for every update, online then target
             reset_noise(self.learner.online, self.gen)
             reset_noise(self.learner.target, self.gen)
         return batch
 
+    def _numpy_streams(self) -> tuple[np.random.Generator, ...]:
+        return self.eps_rng, self.action_rng, self.replay_rng
+
     def seed_state(self) -> dict[str, Any]:
         return {**super().seed_state(), "replay": [self.replay.state()],
-                "rng": [self.rng.bit_generator.state], "gen": [self.gen.get_state().numpy()]}
+                "rngs": [[g.bit_generator.state for g in self._numpy_streams()]],
+                "gen": [self.gen.get_state().numpy()]}
 
     def load_seed_state(self, per_seed: dict[str, Any], shared: dict[str, Any]) -> None:
         super().load_seed_state(per_seed, shared)
         self.replay.load_state(per_seed["replay"][0])
-        self.rng.bit_generator.state = per_seed["rng"][0]
+        for g, st in zip(self._numpy_streams(), per_seed["rngs"][0]):
+            g.bit_generator.state = st
         self.gen.set_state(torch.from_numpy(per_seed["gen"][0]))
         self._start_episodes()
 

@@ -21,6 +21,7 @@ from divrepro.cli.common import (
     named_selection,
     train_cells,
 )
+from divrepro.cli.gap import gap
 from divrepro.cli.options import (
     ATARI_GAMES,
     ATARI_METHODS,
@@ -45,6 +46,7 @@ app = typer.Typer(
 app.add_typer(bench_app, name="bench")
 app.add_typer(sweep_app, name="sweep")
 app.add_typer(tune_app, name="tune")
+app.command()(gap)
 
 
 def version_callback(value: bool) -> None:

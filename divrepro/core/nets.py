@@ -11,6 +11,7 @@ import math
 import torch
 from torch import nn
 
+from divrepro.core import rng
 from divrepro.core.noisy import EnsembleNoisyLinear, uniform_stack
 
 
@@ -82,4 +83,4 @@ class EnsembleMLP(nn.Module):
 
 def seed_generators(seeds: list[int], stream: int) -> list[torch.Generator]:
     """One torch generator per seed for a named ``stream`` (so streams never share draws)."""
-    return [torch.Generator().manual_seed(seed * 1_000_003 + stream) for seed in seeds]
+    return [rng.torch_stream(seed, stream) for seed in seeds]

@@ -6,16 +6,43 @@ trains alone or batched with other seeds.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
+import torch
 
 # Stream ids: one per purpose, so changing one purpose's draws never shifts another's.
-# A stream is numpy's default_rng([seed, id]), or torch's generator seeded seed * 1_000_003 + id
-# (nets.seed_generators); every learner draws from these and nothing else.
+# A stream is numpy's default_rng([seed, id]) (:func:`numpy_stream`), or torch's generator seeded
+# seed * 1_000_003 + id (:func:`torch_stream`); every learner draws from these and nothing else.
 EPSILON, RANDOM_ACTION, REPLAY, NOISE, INIT = range(5)
 PERTURB = NOISE + 10  # parameter-noise perturbations (DDPG)
 CRITIC_INIT = INIT + 100  # DDPG's critic weights, apart from the actor's
+
+
+def numpy_stream(seed: int, stream: int) -> np.random.Generator:
+    """Seed ``seed``'s numpy generator for the purpose ``stream``."""
+    return np.random.default_rng([seed, stream])
+
+
+def torch_stream_seed(seed: int, stream: int) -> int:
+    """The integer that seeds seed ``seed``'s torch generator for ``stream``."""
+    return seed * 1_000_003 + stream
+
+
+def torch_stream(seed: int, stream: int) -> torch.Generator:
+    """Seed ``seed``'s torch generator for the purpose ``stream``."""
+    return torch.Generator().manual_seed(torch_stream_seed(seed, stream))
+
+
+@contextmanager
+def torch_init(seed: int, stream: int = INIT) -> Iterator[None]:
+    """Build modules whose default initialisers draw from torch's global generator (the CNNs)
+    from seed ``seed``'s ``stream`` instead, leaving the global generator as it was."""
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(torch_stream_seed(seed, stream))
+        yield
 
 
 class SeedStreams:
@@ -31,7 +58,7 @@ class SeedStreams:
     ) -> None:
         if kind not in ("uniform", "normal"):
             raise ValueError(f"kind must be 'uniform' or 'normal', got {kind!r}")
-        self.rngs = [np.random.default_rng([seed, stream]) for seed in seeds]
+        self.rngs = [numpy_stream(seed, stream) for seed in seeds]
         self.shape, self.kind, self.chunk = shape, kind, chunk
         self._buf = np.empty((len(seeds), chunk, *shape), dtype=np.float32)
         self._pos = chunk

@@ -35,8 +35,10 @@ def deceptive_bounds(size: int) -> tuple[int, int]:
     return lo, hi
 
 
-def reward_map(size: int, reward: str) -> np.ndarray:
-    """The (size, size) float64 reward of entering each cell; nonzero cells end the episode."""
+def reward_map(size: int, reward: str, goal: tuple[int, int] | None = None) -> np.ndarray:
+    """The (size, size) float64 reward of entering each cell; nonzero cells end the episode.
+
+    ``goal`` (row, col) moves the goal off its bottom-right corner (the baseline-gap study)."""
     if reward not in REWARD_SETTINGS:
         raise ValueError(f"reward must be one of {REWARD_SETTINGS}, got {reward!r}")
     if size < 2:
@@ -45,7 +47,10 @@ def reward_map(size: int, reward: str) -> np.ndarray:
     if reward == "deceptive":
         lo, hi = deceptive_bounds(size)
         grid[lo:hi, lo:hi] = DECEPTIVE_REWARD
-    grid[size - 1, size - 1] = GOAL_REWARD
+    row, col = goal if goal is not None else (size - 1, size - 1)
+    if not (0 <= row < size and 0 <= col < size) or (row, col) == (0, 0):
+        raise ValueError(f"goal must be a cell of the grid other than the start, got {goal}")
+    grid[row, col] = GOAL_REWARD
     return grid
 
 
@@ -53,13 +58,19 @@ class VecGridworld:
     """``n`` independent gridworlds stepped at once in numpy; done envs reset automatically.
 
     It also keeps ``visits`` (n, size, size): how often each env entered each cell (the start
-    counts at every reset), the data of Fig. 2.
+    counts at every reset), the data of Fig. 2. ``timeout_terminal`` reports the time limit as
+    termination rather than truncation, as OpenAI Baselines (2018) saw time-outs, so a learner
+    does not bootstrap past it.
     """
 
-    def __init__(self, n: int, size: int, reward: str, max_steps: int | None = None) -> None:
+    def __init__(self, n: int, size: int, reward: str, max_steps: int | None = None,
+                 goal: tuple[int, int] | None = None, timeout_terminal: bool = False) -> None:
         self.n, self.size, self.reward = n, size, reward
         self.max_steps = max_steps if max_steps is not None else default_max_steps(size)
-        self.rewards = reward_map(size, reward)
+        if self.max_steps < 1:
+            raise ValueError(f"max_steps must be at least 1, got {self.max_steps}")
+        self.rewards = reward_map(size, reward, goal)
+        self.timeout_terminal = timeout_terminal
         self.pos = np.zeros((n, 2), dtype=np.int64)
         self.t = np.zeros(n, dtype=np.int64)
         self.visits = np.zeros((n, size, size), dtype=np.int64)
@@ -93,6 +104,8 @@ class VecGridworld:
         self.t += 1
         terminated = reward != 0.0
         truncated = ~terminated & (self.t >= self.max_steps)
+        if self.timeout_terminal:
+            terminated, truncated = terminated | truncated, np.zeros_like(truncated)
         self.visits[self._rows, nxt[:, 0], nxt[:, 1]] += 1
         done = terminated | truncated
         self.pos = nxt.copy()
@@ -114,8 +127,10 @@ class GridworldEnv(gym.Env):
         reward: str = "sparse",
         max_steps: int | None = None,
         render_mode: str | None = None,
+        goal: tuple[int, int] | None = None,
+        timeout_terminal: bool = False,
     ) -> None:
-        self._vec = VecGridworld(1, size, reward, max_steps)
+        self._vec = VecGridworld(1, size, reward, max_steps, goal, timeout_terminal)
         self.size, self.reward_setting = size, reward
         self.max_steps = self._vec.max_steps
         self.observation_space = gym.spaces.Box(0, size - 1, shape=(2,), dtype=np.int64)

@@ -70,12 +70,13 @@ def load_run(path: Path) -> Run:
 
 def find_runs(runs_dir: Path, tuning: bool = False) -> list[Run]:
     """Every finished run (a directory with result.json) below ``runs_dir``; tuning runs
-    (``divrepro tune``, on tuning seeds) only with ``tuning``: no table reports them."""
+    (``divrepro tune``, on tuning seeds) and side-study runs (``divrepro gap``) only with
+    ``tuning``: no section table reports them."""
     runs_dir = Path(runs_dir)
     if not runs_dir.is_dir():
         raise UserError(f"runs directory {runs_dir} does not exist")
     runs = [r for r in (load_run(p.parent) for p in sorted(runs_dir.rglob("result.json")))
-            if tuning or "tune" not in r.spec]
+            if tuning or not ({"tune", "study"} & set(r.spec))]
     if not runs:
         raise UserError(
             f"no finished runs under {runs_dir}; run e.g. "

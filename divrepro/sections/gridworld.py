@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -80,37 +81,52 @@ class Gridworld(Section):
         return 2_000 if budget == "smoke" else 2_000 * parse_cell(cell)[1]
 
     def config(self, cell: str, method: str, total_steps: int, obs: str = "scaled",
-               **options: Any) -> DQNConfig:
-        """DQNConfig's defaults with the method's preset for the input reading ``obs``."""
+               gamma: float | None = None, **options: Any) -> DQNConfig:
+        """DQNConfig's defaults with the method's preset for the input reading ``obs``;
+        ``gamma`` overrides the discount (the baseline-gap study)."""
         from divrepro.tuning import apply_point
 
         cfg = DQNConfig(method=method, total_steps=total_steps,
                         learning_starts=learning_starts_for(total_steps))
-        return apply_point(cfg, PRESETS.get(obs, {}).get(method, {}))
+        cfg = apply_point(cfg, PRESETS.get(obs, {}).get(method, {}))
+        return cfg if gamma is None else replace(cfg, gamma=gamma)
 
-    def env_spec(self, cell: str, obs: str = "scaled", **options: Any) -> dict[str, Any]:
-        # obs is recorded only when not the default, so older configurations still match
+    def env_spec(self, cell: str, obs: str = "scaled", goal: tuple[int, int] | None = None,
+                 max_steps: int | None = None, timeout_terminal: bool = False,
+                 **options: Any) -> dict[str, Any]:
+        """The env's settings; ``obs``, ``goal`` and ``timeout_terminal`` are recorded only
+        when not the default, so older configurations still match."""
         reward, size = parse_cell(cell)
         env: dict[str, Any] = {"id": "divrepro/Gridworld-v0", "reward": reward, "size": size,
-                               "max_steps": default_max_steps(size)}
+                               "max_steps": max_steps or default_max_steps(size)}
         if obs != "scaled":
             env["obs"] = obs
+        if goal is not None:
+            env["goal"] = list(goal)
+        if timeout_terminal:
+            env["timeout_terminal"] = True
         return env
 
     def run_spec(self, cell: str, method: str, seed: int, budget: str, cfg: DQNConfig,
-                 obs: str = "scaled", **options: Any) -> dict[str, Any]:
+                 obs: str = "scaled", study: dict[str, str] | None = None,
+                 **options: Any) -> dict[str, Any]:
         """The base spec plus ``preset``: the input reading whose tuned settings (PRESETS)
-        the run used."""
-        return {**super().run_spec(cell, method, seed, budget, cfg, obs=obs, **options),
+        the run used; ``study`` marks a run of a side study (gridworld_gap.py), which no
+        Table 1 reads."""
+        spec = {**super().run_spec(cell, method, seed, budget, cfg, obs=obs, **options),
                 "preset": obs}
+        return spec if study is None else {**spec, "study": study}
 
     def make_trainer(self, cell: str, cfg: DQNConfig, seeds: list[int],
                      device: torch.device, obs: str = "scaled",
-                     members: list[DQNConfig] | None = None, **options: Any) -> Trainer:
-        """``members``: one config per seed when they differ (a tuning grid, core/members.py)."""
+                     members: list[DQNConfig] | None = None, goal: tuple[int, int] | None = None,
+                     max_steps: int | None = None, timeout_terminal: bool = False,
+                     **options: Any) -> Trainer:
+        """``members``: one config per seed when they differ (a tuning grid, core/members.py);
+        ``goal``, ``max_steps`` and ``timeout_terminal`` change the env (envs/gridworld.py)."""
         reward, size = parse_cell(cell)
-        return VectorDQNTrainer(cfg, VecGridworld(len(seeds), size, reward), seeds,
-                                encoder(obs, size), 2, 4, members=members)
+        env = VecGridworld(len(seeds), size, reward, max_steps, goal, timeout_terminal)
+        return VectorDQNTrainer(cfg, env, seeds, encoder(obs, size), 2, 4, members=members)
 
     def write_extras(self, trainer: Trainer, k: int, path: Path) -> None:
         runs.atomic_save_npy(path / "visits.npy", trainer.env.visits[k])  # type: ignore[attr-defined]

@@ -77,3 +77,25 @@ def test_vector_env_autoresets_and_counts_visits():
 
 def test_default_time_limit():
     assert default_max_steps(50) == 200
+
+
+def test_goal_moved_off_the_corner_pays_there_and_only_there():
+    grid = reward_map(6, "sparse", goal=(5, 2))
+    assert grid[5, 2] == 1.0 and grid[5, 5] == 0.0 and grid.sum() == 1.0
+    env = VecGridworld(1, 3, "sparse", goal=(1, 0))
+    env.reset()
+    nxt, r, term, trunc, obs = env.step(np.array([1]))  # south onto the moved goal
+    assert nxt.tolist() == [[1, 0]] and r.tolist() == [1.0] and term.all() and not trunc.any()
+    for bad in [(0, 0), (6, 1), (-1, 2)]:
+        with pytest.raises(ValueError, match="goal"):
+            reward_map(6, "sparse", goal=bad)
+
+
+@pytest.mark.parametrize("timeout_terminal", [False, True])
+def test_time_out_is_truncation_or_termination(timeout_terminal):
+    env = VecGridworld(2, 5, "sparse", max_steps=2, timeout_terminal=timeout_terminal)
+    env.reset()
+    env.step(np.array([0, 2]))  # into the walls: stay at the start
+    _, r, term, trunc, obs = env.step(np.array([0, 2]))
+    assert r.tolist() == [0.0, 0.0] and obs.tolist() == [[0, 0], [0, 0]]
+    assert term.tolist() == [timeout_terminal] * 2 and trunc.tolist() == [not timeout_terminal] * 2

@@ -164,3 +164,33 @@ def test_div_a2c_smoke_config_uses_priors_on_atari():
     trainer.run()
     assert len(trainer.priors) == cfg.n_priors and math.isfinite(trainer.last_distance)
     trainer.close()
+
+
+def _frame_dqn(seed: int) -> dqn_collectors.FrameDQNTrainer:
+    cfg = ar.atari_dqn_config(method="noisy-dqn", total_steps=400, learning_starts=100,
+                             train_freq=4, buffer_size=400)
+    return dqn_collectors.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), seed)
+
+
+def _noisy_a2c(seed: int) -> a2c.A2CTrainer:
+    cfg = a2c.A2CConfig(method="noisy-a2c", total_steps=8 * 5 * 10, num_envs=8)
+    return a2c.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), seed)
+
+
+@pytest.mark.parametrize("make", [_frame_dqn, _noisy_a2c])
+def test_frame_trainers_draw_only_from_their_named_streams(make):
+    """Building a trainer leaves torch's global generator as it was, and what the global
+    generator holds does not change a run: every draw comes from the seed's streams."""
+    torch.manual_seed(123)
+    before = torch.random.get_rng_state()
+    first = make(3)
+    assert torch.equal(torch.random.get_rng_state(), before)
+    first.run()
+    torch.manual_seed(456)
+    second = make(3)
+    second.run()
+    third = make(4)
+    third.run()
+    assert first.rows[0] and len(first.rows[0]) == len(second.rows[0])
+    returns = [[r["return"] for r in t.rows[0]] for t in (first, second, third)]
+    assert returns[0] == returns[1] and returns[0] != returns[2]
