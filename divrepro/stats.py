@@ -7,6 +7,15 @@ import itertools
 import numpy as np
 
 
+def mean_sd(values: np.ndarray) -> tuple[float, float]:
+    """Mean and sample standard deviation (ddof 1, NaN for fewer than two values) of (n,):
+    the one convention of every table, the CLI's closing tables and the report's alike."""
+    v = np.asarray(values, dtype=np.float64)
+    if len(v) == 0:
+        return float("nan"), float("nan")
+    return float(v.mean()), float(v.std(ddof=1)) if len(v) > 1 else float("nan")
+
+
 def running_last_k_mean(returns: np.ndarray, k: int = 10) -> np.ndarray:
     """Mean of the last ``k`` episode returns at each episode: (n,) -> (n,)."""
     r = np.asarray(returns, dtype=np.float64)

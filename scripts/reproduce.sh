@@ -5,5 +5,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
+source scripts/python.sh
 divrepro gridworld --size 50 --runs-dir runs "$@"
 divrepro report --runs-dir runs --out report

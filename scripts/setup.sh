@@ -1,9 +1,14 @@
 #!/usr/bin/env bash
-# Installs divrepro and its dependencies into the current Python (CPU torch first, see README).
+# Installs divrepro and its dependencies (CPU torch first, see README) into the active venv, or
+# into the project's .venv, made on first use (scripts/python.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-python -m pip install -q --upgrade pip >/dev/null 2>&1 || true
-if ! python -c "import torch" >/dev/null 2>&1; then
-  python -m pip install -q "torch==2.13.0"
+source scripts/python.sh
+"$PY" -m pip install -q --upgrade pip >/dev/null 2>&1 || true
+if ! "$PY" -c "import torch" >/dev/null 2>&1; then
+  # pinned: a bare `torch` requirement would pull a multi-GB CUDA build
+  "$PY" -m pip install -q "torch==2.13.0"
 fi
-python -m pip install -q -e ".[test]"
+"$PY" -m pip install -q -e ".[test]"
+echo "divrepro: installed into $(dirname "$(dirname "$PY")") ($("$PY" -m divrepro.cli.app --version));" \
+  "run it as $(dirname "$PY")/divrepro or activate that venv" >&2

@@ -3,9 +3,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-python -m ruff check divrepro tests
+source scripts/python.sh
+"$PY" -m ruff check divrepro tests
 set +e
-python -m pytest tests -p no:cacheprovider
+"$PY" -m pytest tests -p no:cacheprovider
 status=$?
 set -e
 if [ "$status" -eq 5 ]; then

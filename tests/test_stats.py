@@ -48,3 +48,12 @@ def test_stratified_diff_ci_by_hand():
     assert est == 0.5 and lo == hi == 0.5  # no spread within groups: a point interval
     est, lo, hi = stratified_diff_ci([(np.array([0.0, 1.0]), np.array([0.0, 0.0]))])
     assert est == 0.5 and lo == 0.0 and hi == 1.0
+
+
+def test_mean_sd_is_the_sample_sd_by_hand():
+    from divrepro.stats import mean_sd
+
+    mean, sd = mean_sd(np.array([1.0, 1.0, 1.0, 1.0, 0.0]))  # the cell the CLI printed as 0.400
+    assert mean == pytest.approx(0.8) and sd == pytest.approx(0.4472136, abs=1e-7)
+    assert mean_sd(np.array([0.5]))[0] == 0.5 and np.isnan(mean_sd(np.array([0.5]))[1])
+    assert all(np.isnan(mean_sd(np.array([]))))

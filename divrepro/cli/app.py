@@ -92,18 +92,27 @@ def gridworld(
                        lambda c: SECTION.resolve_steps(run.budget, c, run.steps), train)
     results = [(*parse_cell(c), m, out) for c, m, out in done]
 
-    table = Table(title="Average return over the last ten episodes (mean over seeds)")
+    from divrepro.envs.gridworld import default_max_steps
+    from divrepro.stats import mean_sd
+
+    table = Table(title="Average return over the last ten episodes: mean ± sd over seeds "
+                        "(sample sd, ddof 1, as in the report)")
     for col in ("setting", "method", "seeds", "ours", "paper"):
         table.add_column(col)
-    import numpy as np
-
     for r, s, m, outcomes in results:
         vals = [o.last10 for o in outcomes if o.last10 is not None]
-        ours = f"{np.mean(vals):.3f} ± {np.std(vals):.3f}" if vals else "-"
+        mean, sd = mean_sd(vals)
+        ours = f"{mean:.3f}" + ("" if sd != sd else f" ± {sd:.3f}")
+        if not vals:
+            budget = SECTION.resolve_steps(run.budget, f"{r}-{s}", run.steps)
+            ours = (f"- (no episode finished: the time limit is {default_max_steps(s):,} "
+                    f"steps, the budget {budget:,})")
         paper = TABLE1.get((r, s, m))
-        table.add_row(f"{r} {s}x{s}", m, str(len(vals)), ours,
+        table.add_row(f"{r} {s}x{s}", m, f"{len(vals)} of {len(outcomes)}", ours,
                       "-" if paper is None else f"{paper:.3f}")
     Console().print(table)
+    console.print(f"per-seed logs: {run.runs_dir}/gridworld/<setting>/<method>/seed-<k>/"
+                  "progress.csv")
 
 
 @app.command()
@@ -137,9 +146,12 @@ def train_named(section_name: str, flag: str, cells: SimpleNamespace, run: Simpl
     per_seed = lambda name: section.resolve_steps(run.budget, name, run.steps)  # noqa: E731
     for name, m, out in train_cells(pairs, len(seed_list), per_seed, train):
         vals = [o.last10 for o in out if o.last10 is not None]
-        mean = fmt.format(sum(vals) / len(vals)) if vals else "- (no episode ended)"
-        table.add_row(name, m, str(len(out)), mean)
+        mean = fmt.format(sum(vals) / len(vals)) if vals else (
+            "- (no episode finished within the budget)")
+        table.add_row(name, m, f"{len(vals)} of {len(out)}", mean)
     Console().print(table)
+    console.print(f"per-seed logs: {run.runs_dir}/{section_name}/<{flag.lstrip('-')}>/<method>/"
+                  "seed-<k>/progress.csv")
 
 
 @app.command()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable, Iterable
 from types import SimpleNamespace
 from typing import Annotated
@@ -28,16 +29,15 @@ def bench_gridworld(
 ) -> None:
     """Env steps/s of each method batched over 1, 4, 8 and 16 seeds, beside SB3's DQN."""
     from divrepro.bench.gridworld import run_gridworld_bench
-    from divrepro.sections.gridworld import METHODS, Gridworld
+    from divrepro.sections.gridworld import METHODS, SECTION, Gridworld
 
     methods, counts = check_timing(timing, METHODS, list(Gridworld.default_methods), 32,
                                    [1, 4, 8, 16])
-    if size < 2:
-        raise UserError(f"--size must be at least 2, got {size}")
+    SECTION.select([size], "sparse")  # the same bounds as divrepro gridworld --size
     with console.status("timing (this trains for real)..."):
         rows, machine = run_gridworld_bench(methods, counts, size, timing.steps, timing.warmup,
                                             timing.sb3, timing.threads)
-    print_bench("Gridworld training throughput", rows, machine, timing.sb3)
+    print_bench("Gridworld training throughput", rows, machine, timing.sb3, timing.json)
 
 
 def check_timing(timing: SimpleNamespace, allowed: Iterable[str], default: list[str],
@@ -64,28 +64,53 @@ def per_thread_count(threads: list[int], bench: Callable[[int], tuple[list, dict
     return rows, machine
 
 
-def print_bench(title: str, rows: list, machine: dict[str, str], sb3_asked: bool) -> None:
-    """One table: each row's steps/s, and its ratio to its own 1-seed and to SB3's rate."""
-    if sb3_asked and not any(r.name.startswith("stable") for r in rows):
-        console.print("stable-baselines3 is not installed: pip install -e '.[bench]'")
+def bench_records(rows: list, machine: dict[str, str]) -> list[dict[str, object]]:
+    """One dict per row: each row's steps/s, and its ratio to its own 1-seed and to SB3's rate
+    (None where there is nothing to compare with), plus the machine's description."""
     single = {(r.name, r.threads): r.total_steps_per_s for r in rows if r.seeds == 1}
     sb3 = {(r.name, r.threads): r.total_steps_per_s for r in rows if r.name.startswith("stable")}
     sb3_rate = {t: v for (_, t), v in sb3.items()}
-    table = Table(title=f"{title} (" + ", ".join(f"{k} {v}" for k, v in machine.items()) + ")")
-    for col in ("implementation", "threads", "seeds", "steps/s of each seed",
-                "steps/s summed over seeds", "x own 1-seed", "x SB3"):
-        table.add_column(col, justify="right")
+    out = []
     for r in rows:
         base = single.get((r.name, r.threads))
         if r.name.startswith("stable"):
             ref = r.total_steps_per_s
         else:
             ref = sb3.get((r.ref, r.threads)) if r.ref else sb3_rate.get(r.threads)
-        table.add_row(r.name, str(r.threads), str(r.seeds), f"{r.lockstep_steps_per_s:,.0f}",
-                      f"{r.total_steps_per_s:,.0f}",
-                      f"{r.total_steps_per_s / base:.1f}" if base else "-",
-                      f"{r.total_steps_per_s / ref:.1f}" if ref else "-")
+        implementation, _, method = r.name.partition(" ")
+        out.append({"implementation": implementation, "method": method, "threads": r.threads,
+                    "seeds": r.seeds, "steps_per_s_each_seed": round(r.lockstep_steps_per_s, 1),
+                    "steps_per_s": round(r.total_steps_per_s, 1),
+                    "x_own_1_seed": round(r.total_steps_per_s / base, 2) if base else None,
+                    "x_sb3": round(r.total_steps_per_s / ref, 2) if ref else None,
+                    **machine})
+    return out
+
+
+def print_bench(title: str, rows: list, machine: dict[str, str], sb3_asked: bool,
+                as_json: bool = False) -> None:
+    """The rows as one table, or (``as_json``) one JSON object per row on stdout."""
+    if sb3_asked and not any(r.name.startswith("stable") for r in rows):
+        console.print("stable-baselines3 is not installed: pip install -e '.[bench]'")
+    records = bench_records(rows, machine)
+    if as_json:
+        for rec in records:
+            print(json.dumps(rec), flush=True)
+        return
+    table = Table(title=f"{title} (" + ", ".join(f"{k} {v}" for k, v in machine.items()) + ")")
+    for col in ("implementation", "threads", "seeds", "steps/s of each seed",
+                "steps/s summed over seeds", "x own 1-seed", "x SB3"):
+        table.add_column(col, justify="right")
+    for rec in records:
+        table.add_row(f"{rec['implementation']} {rec['method']}", str(rec["threads"]),
+                      str(rec["seeds"]), f"{rec['steps_per_s_each_seed']:,.0f}",
+                      f"{rec['steps_per_s']:,.0f}", _ratio(rec["x_own_1_seed"]),
+                      _ratio(rec["x_sb3"]))
     Console().print(table)
+
+
+def _ratio(x: object) -> str:
+    return "-" if x is None else f"{float(x):.1f}"  # type: ignore[arg-type]
 
 
 @bench_app.command("mujoco")
@@ -100,7 +125,7 @@ def bench_mujoco(timing: SimpleNamespace) -> None:
     with console.status("timing (this trains for real)..."):
         rows, machine = per_thread_count(timing.threads, lambda t: run_mujoco_bench(
             methods, counts, timing.steps, timing.warmup, timing.sb3, t))
-    print_bench("MuJoCo DDPG training throughput", rows, machine, timing.sb3)
+    print_bench("MuJoCo DDPG training throughput", rows, machine, timing.sb3, timing.json)
 
 
 @bench_app.command("atari")
@@ -122,4 +147,4 @@ def bench_atari(
     with console.status("timing (this trains for real)..."):
         rows, machine = per_thread_count(timing.threads, lambda t: run_atari_bench(
             methods, timing.steps, timing.warmup, timing.sb3, dev, t))
-    print_bench("Atari training throughput (agent steps/s)", rows, machine, timing.sb3)
+    print_bench("Atari training throughput (agent steps/s)", rows, machine, timing.sb3, timing.json)

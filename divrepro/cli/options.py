@@ -122,4 +122,7 @@ def bench_options(steps: int, warmup: int, peer: str, methods: str,
             help=f"Also time Stable-Baselines3's {peer} (needs the 'bench' extra).")], True),
         ("threads", Annotated[list[int] | None, typer.Option(
             help="torch intra-op threads; repeatable. [default: 1]")], None),
+        ("json", Annotated[bool, typer.Option(
+            "--json", help="Print one JSON object per row (every column) instead of the table.")],
+         False),
     ))

@@ -11,6 +11,8 @@ Actions: 0 north, 1 south, 2 west, 3 east; moving into a wall leaves the agent i
 
 from __future__ import annotations
 
+import math
+import os
 from typing import Any
 
 import gymnasium as gym
@@ -19,6 +21,8 @@ import numpy as np
 REWARD_SETTINGS = ("sparse", "deceptive")
 GOAL_REWARD = 1.0
 DECEPTIVE_REWARD = 0.01
+EMPTY, DECEPTIVE, GOAL = 0, 1, 2  # the kinds of cell (cell_kinds)
+KIND_REWARD = np.array([0.0, DECEPTIVE_REWARD, GOAL_REWARD])  # reward of entering each kind
 # (d_row, d_col) for north, south, west, east.
 MOVES = np.array([[-1, 0], [1, 0], [0, -1], [0, 1]], dtype=np.int64)
 
@@ -35,32 +39,126 @@ def deceptive_bounds(size: int) -> tuple[int, int]:
     return lo, hi
 
 
-def reward_map(size: int, reward: str, goal: tuple[int, int] | None = None) -> np.ndarray:
-    """The (size, size) float64 reward of entering each cell; nonzero cells end the episode.
+def cell_kinds(size: int, reward: str, goal: tuple[int, int] | None = None) -> np.ndarray:
+    """The (size, size) uint8 kind of each cell: EMPTY, DECEPTIVE or GOAL (one byte a cell).
 
     ``goal`` (row, col) moves the goal off its bottom-right corner (the baseline-gap study)."""
     if reward not in REWARD_SETTINGS:
         raise ValueError(f"reward must be one of {REWARD_SETTINGS}, got {reward!r}")
-    if size < 2:
-        raise ValueError(f"size must be at least 2, got {size}")
-    grid = np.zeros((size, size), dtype=np.float64)
+    check_size(size)
+    grid = np.zeros((size, size), dtype=np.uint8)
     if reward == "deceptive":
         lo, hi = deceptive_bounds(size)
-        grid[lo:hi, lo:hi] = DECEPTIVE_REWARD
+        grid[lo:hi, lo:hi] = DECEPTIVE
     row, col = goal if goal is not None else (size - 1, size - 1)
     if not (0 <= row < size and 0 <= col < size) or (row, col) == (0, 0):
         raise ValueError(f"goal must be a cell of the grid other than the start, got {goal}")
-    grid[row, col] = GOAL_REWARD
+    grid[row, col] = GOAL
     return grid
+
+
+def reward_map(size: int, reward: str, goal: tuple[int, int] | None = None) -> np.ndarray:
+    """The (size, size) float64 reward of entering each cell; nonzero cells end the episode."""
+    return KIND_REWARD[cell_kinds(size, reward, goal)]
+
+
+def grid_bytes(size: int) -> int:
+    """Memory a run holds per grid that grows with size: one byte per cell (cell_kinds)."""
+    return size * size
+
+
+def physical_memory() -> int:
+    """This machine's memory in bytes."""
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+
+
+def check_size(size: int, memory: int | None = None) -> None:
+    """Raise ValueError, with the memory it would need, for a side length whose grid would
+    take more than a quarter of the machine's memory (the rest is for the replay, the networks
+    and whatever else runs)."""
+    if size < 2:
+        raise ValueError(f"size must be at least 2, got {size}")
+    memory = physical_memory() if memory is None else memory
+    if grid_bytes(size) > memory // 4:
+        largest = math.isqrt(memory // 4)
+        raise ValueError(
+            f"size {size:,} needs {_gib(grid_bytes(size))} for the grid (one byte per cell); "
+            f"this machine has {_gib(memory)} of memory, so sizes up to {largest:,} fit")
+
+
+def _gib(n: int) -> str:
+    return f"{n / 2**30:,.1f} GiB"
+
+
+class VisitCounts:
+    """How often each of ``n`` envs entered each cell, stored by the cells visited (not N^2):
+    a step records each env's flat cell id in a buffer, folded every ``chunk`` steps into
+    sorted (cells, counts) arrays per env. The start cell of every episode counts once."""
+
+    def __init__(self, n: int, size: int, chunk: int = 4096) -> None:
+        self.n, self.size, self.chunk = n, size, chunk
+        self.cells = [np.zeros(0, dtype=np.int64) for _ in range(n)]
+        self.counts = [np.zeros(0, dtype=np.int64) for _ in range(n)]
+        self.starts = np.zeros(n, dtype=np.int64)  # visits of the start cell (0, 0) by resets
+        self._buf = np.empty((chunk, n), dtype=np.int64)
+        self._pos = 0
+
+    def add(self, cells: np.ndarray) -> None:
+        """One step: the (n, 2) cells the envs entered."""
+        self._buf[self._pos] = cells[:, 0] * self.size + cells[:, 1]
+        self._pos += 1
+        if self._pos == self.chunk:
+            self.fold()
+
+    def fold(self) -> None:
+        """Merge the buffered steps and the reset counts into each env's (cells, counts)."""
+        for k in range(self.n):
+            ids = np.concatenate([self.cells[k], self._buf[: self._pos, k], [0]])
+            weights = np.concatenate([self.counts[k], np.ones(self._pos, dtype=np.int64),
+                                      [self.starts[k]]])
+            cells, inverse = np.unique(ids, return_inverse=True)
+            counts = np.bincount(inverse, weights=weights).astype(np.int64)
+            keep = counts > 0
+            self.cells[k], self.counts[k] = cells[keep], counts[keep]
+        self.starts[:] = 0
+        self._pos = 0
+
+    def sparse(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Env ``k``'s visited cells (flat ids row * size + col, sorted) and their counts."""
+        self.fold()
+        return self.cells[k].copy(), self.counts[k].copy()
+
+    def dense(self, k: int) -> np.ndarray:
+        """Env ``k``'s counts as a (size, size) int64 array (small grids: tests, figures)."""
+        cells, counts = self.sparse(k)
+        out = np.zeros(self.size * self.size, dtype=np.int64)
+        out[cells] = counts
+        return out.reshape(self.size, self.size)
+
+    def state(self) -> dict[str, list[np.ndarray]]:
+        self.fold()
+        return {"cells": [c.copy() for c in self.cells], "counts": [c.copy() for c in self.counts]}
+
+    def load_state(self, state: dict[str, Any]) -> None:
+        if "visits" in state:  # a checkpoint from before sparse counts: dense (n, size, size)
+            dense = np.asarray(state["visits"], dtype=np.int64).reshape(self.n, -1)
+            self.cells = [np.flatnonzero(d).astype(np.int64) for d in dense]
+            self.counts = [d[c] for d, c in zip(dense, self.cells)]
+        else:
+            self.cells = [np.asarray(c, dtype=np.int64) for c in state["cells"]]
+            self.counts = [np.asarray(c, dtype=np.int64) for c in state["counts"]]
+        self.starts[:] = 0
+        self._pos = 0
 
 
 class VecGridworld:
     """``n`` independent gridworlds stepped at once in numpy; done envs reset automatically.
 
-    It also keeps ``visits`` (n, size, size): how often each env entered each cell (the start
-    counts at every reset), the data of Fig. 2. ``timeout_terminal`` reports the time limit as
-    termination rather than truncation, as OpenAI Baselines (2018) saw time-outs, so a learner
-    does not bootstrap past it.
+    It also keeps ``visits`` (:class:`VisitCounts`): how often each env entered each cell (the
+    start counts at every reset), the data of Fig. 2. The grid itself is one byte per cell
+    (:func:`grid_bytes`). ``timeout_terminal`` reports the time limit as termination rather than
+    truncation, as OpenAI Baselines (2018) saw time-outs, so a learner does not bootstrap past
+    it.
     """
 
     def __init__(self, n: int, size: int, reward: str, max_steps: int | None = None,
@@ -69,26 +167,31 @@ class VecGridworld:
         self.max_steps = max_steps if max_steps is not None else default_max_steps(size)
         if self.max_steps < 1:
             raise ValueError(f"max_steps must be at least 1, got {self.max_steps}")
-        self.rewards = reward_map(size, reward, goal)
+        self.cell_kind = cell_kinds(size, reward, goal)
         self.timeout_terminal = timeout_terminal
         self.pos = np.zeros((n, 2), dtype=np.int64)
         self.t = np.zeros(n, dtype=np.int64)
-        self.visits = np.zeros((n, size, size), dtype=np.int64)
+        self.visits = VisitCounts(n, size)
         self._rows = np.arange(n)
 
-    def state(self) -> dict[str, np.ndarray]:
-        """Per-env arrays (env on the first axis) to continue exactly where it stands."""
-        return {"pos": self.pos.copy(), "t": self.t.copy(), "visits": self.visits.copy()}
+    @property
+    def rewards(self) -> np.ndarray:
+        """The (size, size) float64 reward of entering each cell."""
+        return KIND_REWARD[self.cell_kind]
 
-    def load_state(self, state: dict[str, np.ndarray]) -> None:
+    def state(self) -> dict[str, Any]:
+        """Per-env arrays (env on the first axis) to continue exactly where it stands."""
+        return {"pos": self.pos.copy(), "t": self.t.copy(), **self.visits.state()}
+
+    def load_state(self, state: dict[str, Any]) -> None:
         self.pos = np.array(state["pos"], dtype=np.int64)
         self.t = np.array(state["t"], dtype=np.int64)
-        self.visits = np.array(state["visits"], dtype=np.int64)
+        self.visits.load_state(state)
 
     def reset(self) -> np.ndarray:
         self.pos[:] = 0
         self.t[:] = 0
-        self.visits[:, 0, 0] += 1
+        self.visits.starts += 1
         return self.pos.copy()
 
     def step(
@@ -100,19 +203,19 @@ class VecGridworld:
         state (for the replay), ``obs`` the state the agent acts from next (reset where done).
         """
         nxt = np.clip(self.pos + MOVES[actions], 0, self.size - 1)
-        reward = self.rewards[nxt[:, 0], nxt[:, 1]]
+        reward = KIND_REWARD[self.cell_kind[nxt[:, 0], nxt[:, 1]]]
         self.t += 1
         terminated = reward != 0.0
         truncated = ~terminated & (self.t >= self.max_steps)
         if self.timeout_terminal:
             terminated, truncated = terminated | truncated, np.zeros_like(truncated)
-        self.visits[self._rows, nxt[:, 0], nxt[:, 1]] += 1
+        self.visits.add(nxt)
         done = terminated | truncated
         self.pos = nxt.copy()
         if done.any():
             self.pos[done] = 0
             self.t[done] = 0
-            self.visits[self._rows[done], 0, 0] += 1
+            self.visits.starts[done] += 1
         return nxt, reward, terminated, truncated, self.pos.copy()
 
 
@@ -152,8 +255,8 @@ class GridworldEnv(gym.Env):
 
     def render(self) -> np.ndarray:
         img = np.full((self.size, self.size, 3), 255, dtype=np.uint8)
-        img[self._vec.rewards == DECEPTIVE_REWARD] = (255, 200, 120)
-        img[self.size - 1, self.size - 1] = (40, 160, 40)
+        img[self._vec.cell_kind == DECEPTIVE] = (255, 200, 120)
+        img[self._vec.cell_kind == GOAL] = (40, 160, 40)
         r, c = self._vec.pos[0]
         img[r, c] = (200, 30, 30)
         return img

@@ -1,20 +1,18 @@
 """``divrepro export``: a compact copy of finished runs, small enough to commit.
 
-Keeps config.json and result.json, gzips progress.csv and stores visits as compressed npz;
+Keeps config.json and result.json, gzips progress.csv and stores visits as compressed sparse npz
+(the cells visited and their counts);
 ``divrepro report`` reads either form.
 """
 
 from __future__ import annotations
 
 import gzip
-import io
 import shutil
 from pathlib import Path
 
-import numpy as np
-
 from divrepro.report.load import find_runs
-from divrepro.runs import atomic_write_bytes
+from divrepro.runs import atomic_save_npz, atomic_write_bytes
 
 
 def export_runs(runs_dir: Path, out: Path) -> int:
@@ -35,9 +33,7 @@ def export_runs(runs_dir: Path, out: Path) -> int:
         if csv.exists():
             atomic_write_bytes(dest / "progress.csv.gz", gzip.compress(csv.read_bytes(), 9,
                                                                        mtime=0))
-        visits = run.visits()
+        visits = run.visits_sparse()
         if visits is not None:
-            buf = io.BytesIO()
-            np.savez_compressed(buf, visits=visits)
-            atomic_write_bytes(dest / "visits.npz", buf.getvalue())
+            atomic_save_npz(dest / "visits.npz", **visits)
     return len(runs)

@@ -46,12 +46,46 @@ class Run:
 
         return active_share(self.progress, int(self.result.get("steps", 0)))
 
-    def visits(self) -> np.ndarray | None:
-        f = self.path / "visits.npy"
-        if f.exists():
-            return np.load(f)
+    def visits(self, max_side: int = 1024) -> np.ndarray | None:
+        """The (side, side) visit counts: the whole grid, or for a grid wider than
+        ``max_side`` cells its counts summed over square blocks of cells (for drawing)."""
         packed = self.path / "visits.npz"
-        return np.load(packed)["visits"] if packed.exists() else None
+        if packed.exists():
+            with np.load(packed) as f:
+                if "cells" in f:  # sparse: the visited cells and their counts
+                    return bin_visits(int(f["size"]), f["cells"], f["counts"], max_side)
+                dense = f["visits"]  # the older dense form (runs exported before sparse counts)
+        elif (self.path / "visits.npy").exists():
+            dense = np.load(self.path / "visits.npy")
+        else:
+            return None
+        cells = np.flatnonzero(dense)
+        return bin_visits(dense.shape[0], cells, dense.reshape(-1)[cells], max_side)
+
+    def visits_sparse(self) -> dict[str, np.ndarray] | None:
+        """The run's visits in the sparse form of visits.npz (size, cells, counts)."""
+        packed = self.path / "visits.npz"
+        if packed.exists():
+            with np.load(packed) as f:
+                if "cells" in f:
+                    return {k: f[k] for k in ("size", "cells", "counts")}
+        dense = self.visits(max_side=1 << 62)
+        if dense is None:
+            return None
+        cells = np.flatnonzero(dense)
+        return {"size": np.int64(dense.shape[0]), "cells": cells.astype(np.int64),
+                "counts": dense.reshape(-1)[cells]}
+
+
+def bin_visits(size: int, cells: np.ndarray, counts: np.ndarray, max_side: int) -> np.ndarray:
+    """Sparse counts (flat ids row * size + col) as a dense (side, side) int64 array, where
+    side = ceil(size / b) and b = ceil(size / max_side) cells per block on each axis."""
+    block = -(-size // max_side) if size > max_side else 1
+    side = -(-size // block)
+    rows, cols = np.divmod(np.asarray(cells, dtype=np.int64), size)
+    out = np.zeros((side, side), dtype=np.int64)
+    np.add.at(out, (rows // block, cols // block), np.asarray(counts, dtype=np.int64))
+    return out
 
 
 def load_run(path: Path) -> Run:

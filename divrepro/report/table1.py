@@ -10,6 +10,7 @@ from divrepro.paper import METHOD_LABELS, TABLE1
 from divrepro.report.load import Run
 from divrepro.sections.gridworld import SIZES as GRIDWORLD_SIZES
 from divrepro.sections.gridworld import Gridworld
+from divrepro.stats import mean_sd
 
 GRIDWORLD_METHODS = Gridworld.default_methods
 
@@ -47,12 +48,12 @@ def table1_frame(runs: list[Run]) -> pd.DataFrame:
                     if key not in keys:
                         continue
                     v = np.array(values.get(key, []))
+                    mean, sd = mean_sd(v)
                     share, active = cell_activity(shares.get(key, []))
                     rows.append({
                         "reading": reading, "reward": reward, "size": size, "method": method,
                         "n_seeds": len(v),
-                        "mean": v.mean() if len(v) else np.nan,
-                        "sd": v.std(ddof=1) if len(v) > 1 else np.nan,
+                        "mean": mean, "sd": sd,
                         "min": v.min() if len(v) else np.nan,
                         "max": v.max() if len(v) else np.nan,
                         "paper": TABLE1.get((reward, size, method), np.nan),
@@ -79,10 +80,11 @@ def _cell(row: pd.Series) -> str:
 
 def table1_markdown(df: pd.DataFrame) -> str:
     out = ["# Table 1: average return over the last ten episodes", "",
-           "Ours: mean ± sd over seeds of each seed's last-ten-episode average (n = seeds); "
-           "the paper's value in brackets. '-' = no runs. A Div cell shows the median active "
-           "share of its seeds (the share of exploration-phase updates in which the diversity "
-           f"term was active, activity.py); below {CELL_ACTIVE_MIN} it is marked '{INACTIVE}'.",
+           "Ours: mean ± sd (the sample sd, ddof 1) over seeds of each seed's last-ten-episode "
+           "average (n = seeds); the paper's value in brackets. '-' = no runs. A Div cell shows "
+           "the median active share of its seeds (the share of exploration-phase updates in "
+           f"which the diversity term was active, activity.py); below {CELL_ACTIVE_MIN} it is "
+           f"marked '{INACTIVE}'.",
            ""]
     for reading, reward in ((r, w) for r in df["reading"].unique() for w in REWARD_ORDER):
         part = df[(df.reward == reward) & (df.reading == reading)]

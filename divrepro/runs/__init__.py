@@ -4,7 +4,7 @@
 - ``config.json``: ``{"run": <what determines the result>, "meta": <versions, git commit, time>}``;
 - ``progress.csv``: one row per finished episode (columns in :data:`PROGRESS_COLUMNS`);
 - ``result.json``: written last; its presence marks the run finished;
-- section extras such as the gridworld's ``visits.npy``.
+- section extras such as the gridworld's ``visits.npz``.
 
 Files are written to a temporary name and renamed, so they appear whole or not at all.
 """
@@ -49,7 +49,16 @@ def seed_dir(runs_dir: Path, section: str, cell: str, method: str, seed: int) ->
     return Path(runs_dir) / section / cell / method / f"seed-{seed}"
 
 
+def file_mode() -> int:
+    """The mode a plain ``open()`` would give a new file: 0o666 less the process's umask."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write via a temp file and a rename, so a reader never sees half a file. mkstemp makes
+    the temp file 0600; it gets the umask's mode, so a group sharing the runs can read them."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
@@ -57,6 +66,7 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
+            os.fchmod(f.fileno(), file_mode())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -74,6 +84,13 @@ def atomic_write_json(path: Path, obj: Any) -> None:
 def atomic_save_npy(path: Path, array: np.ndarray) -> None:
     buf = io.BytesIO()
     np.save(buf, array)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def atomic_save_npz(path: Path, **arrays: np.ndarray) -> None:
+    """Compressed npz, written atomically."""
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
     atomic_write_bytes(path, buf.getvalue())
 
 

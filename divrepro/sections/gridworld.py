@@ -15,7 +15,12 @@ from divrepro.algos.dqn import DQNConfig
 from divrepro.algos.dqn_collectors import VectorDQNTrainer
 from divrepro.core.errors import UserError
 from divrepro.core.trainer import Trainer
-from divrepro.envs.gridworld import REWARD_SETTINGS, VecGridworld, default_max_steps
+from divrepro.envs.gridworld import (
+    REWARD_SETTINGS,
+    VecGridworld,
+    check_size,
+    default_max_steps,
+)
 from divrepro.sections.base import Section, learning_starts_for
 from divrepro.sections.base import run_cell as run_section_cell
 
@@ -129,7 +134,12 @@ class Gridworld(Section):
         return VectorDQNTrainer(cfg, env, seeds, encoder(obs, size), 2, 4, members=members)
 
     def write_extras(self, trainer: Trainer, k: int, path: Path) -> None:
-        runs.atomic_save_npy(path / "visits.npy", trainer.env.visits[k])  # type: ignore[attr-defined]
+        """``visits.npz``: the cells seed k entered (flat ids row * size + col) and how often,
+        so the file grows with the cells visited, not with size^2."""
+        env: VecGridworld = trainer.env  # type: ignore[attr-defined]
+        cells, counts = env.visits.sparse(k)
+        runs.atomic_save_npz(path / "visits.npz", size=np.int64(env.size), cells=cells,
+                             counts=counts)
 
     def select(self, sizes: list[int] | None, reward: str) -> list[str]:
         """The cells named by ``--size`` (repeatable) and ``--reward`` (one, or both)."""
@@ -137,6 +147,10 @@ class Gridworld(Section):
         for s in sizes:
             if s < 2:
                 raise UserError(f"--size must be an integer of at least 2, got {s}")
+            try:
+                check_size(s)
+            except ValueError as err:
+                raise UserError(f"--{err}") from None
         if reward != "both" and reward not in REWARD_SETTINGS:
             raise UserError(f"unknown --reward {reward!r}; choose sparse, deceptive or both")
         rewards = list(REWARD_SETTINGS) if reward == "both" else [reward]

@@ -29,7 +29,7 @@ def smoke_runs(tmp_path_factory) -> Path:
 
 def test_gridworld_smoke_writes_the_contract(smoke_runs):
     d = smoke_runs / "gridworld" / "sparse-50" / "div-dqn" / "seed-0"
-    for name in ("config.json", "progress.csv", "visits.npy", "result.json"):
+    for name in ("config.json", "progress.csv", "visits.npz", "result.json"):
         assert (d / name).is_file(), name
     assert len(list((smoke_runs / "gridworld").glob("*-12/*/seed-*"))) == 12
 
@@ -67,6 +67,7 @@ def test_help_and_version():
     ["gridworld", "--size", "0"],
     ["gridworld", "--size", "-3"],
     ["gridworld", "--size", "abc"],
+    ["gridworld", "--size", "1000000", "--budget", "smoke"],
     ["gridworld", "--reward", "dense"],
     ["gridworld", "--method", "ppo"],
     ["gridworld", "--seeds", "x"],
@@ -106,3 +107,17 @@ def test_report_on_a_malformed_run_is_one_line(tmp_path):
     r = divrepro("report", "--runs-dir", str(tmp_path / "runs"), "--out", str(tmp_path / "out"))
     assert r.returncode == 2 and r.stderr.startswith("divrepro: error: malformed run directory")
     assert r.stderr.count("\n") == 1 and not (tmp_path / "out").exists()
+
+
+def test_bench_json_prints_one_object_per_row():
+    import json
+
+    r = divrepro("bench", "gridworld", "--json", "--method", "dqn", "--seeds", "1", "--seeds",
+                 "2", "--steps", "200", "--warmup", "32", "--no-sb3", "--size", "10")
+    assert r.returncode == 0, r.stderr
+    rows = [json.loads(line) for line in r.stdout.splitlines()]
+    assert [(x["implementation"], x["method"], x["seeds"]) for x in rows] == [
+        ("divrepro", "dqn", 1), ("divrepro", "dqn", 2)]
+    assert all(x["steps_per_s"] > 0 and x["x_sb3"] is None for x in rows)
+    assert rows[0]["x_own_1_seed"] == 1.0
+    assert rows[1]["steps_per_s"] == pytest.approx(2 * rows[1]["steps_per_s_each_seed"], abs=0.2)

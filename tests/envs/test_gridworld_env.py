@@ -71,8 +71,39 @@ def test_vector_env_autoresets_and_counts_visits():
     nxt, r, term, trunc, obs = env.step(np.array([1, 3]))
     assert trunc.all() and obs.tolist() == [[0, 0], [0, 0]]
     # start counted at reset and after the auto-reset, plus 3 entered cells
-    assert env.visits[0, 0, 0] == 2 and env.visits[0].sum() == 5
-    assert env.visits[1, 0, 3] == 1
+    first, second = env.visits.dense(0), env.visits.dense(1)
+    assert first[0, 0] == 2 and first.sum() == 5
+    assert second[0, 3] == 1 and second[0, 0] == 2 and second.sum() == 5
+
+
+def test_visit_counts_are_sparse_and_fold_exactly_by_hand():
+    from divrepro.envs.gridworld import VisitCounts
+
+    v = VisitCounts(2, 1000, chunk=3)  # a million cells, a handful visited
+    v.starts += 1
+    for cells in ([[0, 1], [5, 5]], [[0, 1], [999, 999]], [[1, 1], [5, 5]], [[0, 1], [5, 5]]):
+        v.add(np.array(cells))  # the 4th step lands after a fold (chunk 3)
+    cells, counts = v.sparse(0)
+    assert cells.tolist() == [0, 1, 1001] and counts.tolist() == [1, 3, 1]
+    cells, counts = v.sparse(1)
+    assert cells.tolist() == [0, 5005, 999_999] and counts.tolist() == [1, 3, 1]
+    assert sum(a.nbytes for a in v.state()["cells"]) == 6 * 8  # follows the cells visited
+    other = VisitCounts(2, 1000)
+    other.load_state(v.state())
+    assert [c.tolist() for c in other.state()["counts"]] == [[1, 3, 1], [1, 3, 1]]
+    legacy = VisitCounts(1, 3)
+    legacy.load_state({"visits": np.array([[[2, 0, 0], [0, 0, 1], [0, 0, 0]]])})
+    assert legacy.dense(0).tolist() == [[2, 0, 0], [0, 0, 1], [0, 0, 0]]
+
+
+def test_a_grid_too_large_for_the_machine_is_refused_with_the_memory_it_needs():
+    from divrepro.envs.gridworld import check_size
+
+    check_size(1000, memory=4 * 10**6)
+    with pytest.raises(ValueError, match=r"needs 0\.0 GiB.*sizes up to 1,000 fit"):
+        check_size(1001, memory=4 * 10**6)
+    with pytest.raises(ValueError, match="931.3 GiB"):
+        check_size(1_000_000, memory=24 * 2**30)
 
 
 def test_default_time_limit():

@@ -33,7 +33,8 @@ def test_split_merge_resume_is_bit_identical(method):
     whole, resumed = _split_merge_resume(lambda: _trainer(method, seeds), 555)
     for a, b in zip(resumed.learner.online.parameters(), whole.learner.online.parameters()):
         assert torch.equal(a, b)
-    assert (resumed.env.visits == whole.env.visits).all()
+    for k in range(len(whole.seeds)):
+        assert (resumed.env.visits.dense(k) == whole.env.visits.dense(k)).all()
 
 
 def _split_merge_resume(make, until: int):
