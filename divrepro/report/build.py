@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import html
 from collections.abc import Callable
 from pathlib import Path
 
@@ -12,6 +11,8 @@ from divrepro.core.errors import UserError
 from divrepro.report import figures, scores
 from divrepro.report.claims import claim_frame, claims_markdown, readings, verdict_frame
 from divrepro.report.load import find_runs
+from divrepro.report.page import page_html
+from divrepro.report.summary import summary_claims, summary_markdown
 from divrepro.report.table1 import table1_frame, table1_latex, table1_markdown
 from divrepro.runs import atomic_write_text
 
@@ -24,34 +25,6 @@ def _prepare(out: Path) -> tuple[Path, Path]:
     except OSError as err:
         raise UserError(f"cannot write report to {out}: {err.strerror}") from err
     return tables, figs
-
-
-def _md_table_to_html(md: str) -> str:
-    parts, in_table = [], False
-    for line in md.splitlines():
-        if line.startswith("|"):
-            cells = [c.strip() for c in line.strip("|").split("|")]
-            if set("".join(cells)) <= set("-"):
-                continue
-            tag = "th" if not in_table else "td"
-            if not in_table:
-                parts.append("<table>")
-                in_table = True
-            parts.append("<tr>" + "".join(f"<{tag}>{html.escape(c)}</{tag}>" for c in cells)
-                         + "</tr>")
-        else:
-            if in_table:
-                parts.append("</table>")
-                in_table = False
-            if line.startswith("## "):
-                parts.append(f"<h3>{html.escape(line[3:])}</h3>")
-            elif line.startswith("# "):
-                parts.append(f"<h2>{html.escape(line[2:])}</h2>")
-            elif line.strip():
-                parts.append(f"<p>{html.escape(line)}</p>")
-    if in_table:
-        parts.append("</table>")
-    return "\n".join(parts)
 
 
 def per_reading(runs: list, frame: Callable[[list, str], pd.DataFrame]) -> pd.DataFrame:
@@ -88,7 +61,7 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True) -> 
         atomic_write_text(tables_dir / name, text)
         written.append(tables_dir / name)
 
-    sections_md = []
+    section_md: dict[str, str] = {}  # mujoco / atari: their tables' Markdown
     for section, title, budget_note in (
             ("mujoco", "MuJoCo final scores (Fig. 5 tasks)",
              "Mean over seeds of each seed's mean return over its last ten training episodes; "
@@ -102,7 +75,7 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True) -> 
         if df.empty:
             continue
         md_s = f"## {title}\n\n{budget_note}\n\n" + scores.scores_markdown(df, section)
-        sections_md.append(md_s)
+        section_md[section] = md_s + "\n"
         for name, text in ((f"{section}_scores.md", md_s + "\n"),
                            (f"{section}_scores.csv", df.to_csv(index=False, float_format="%.4f"))):
             atomic_write_text(tables_dir / name, text)
@@ -112,7 +85,7 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True) -> 
         md_a = ("## Atari aggregate\n\nInterquartile mean of human-normalised final scores "
                 "across games, 95% stratified-bootstrap CI (rliable).\n\n"
                 + scores.aggregate_markdown(agg))
-        sections_md.append(md_a)
+        section_md["atari"] = section_md.get("atari", "") + md_a + "\n"
         for name, text in (("atari_aggregate.md", md_a + "\n"),
                            ("atari_aggregate.csv", agg.to_csv(index=False, float_format="%.4f"))):
             atomic_write_text(tables_dir / name, text)
@@ -128,24 +101,37 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True) -> 
     images += figures.mujoco_curves(runs, figs_dir) + figures.atari_curves(runs, figs_dir)
     written += images
 
+    summary = summary_claims(runs)
+    claims_summary = summary_markdown(summary)
+    for name, text in (("summary.md", "# The paper's claims and our verdicts\n\n"
+                        + claims_summary),
+                       ("summary.csv", pd.DataFrame([vars(c) for c in summary]).to_csv(
+                           index=False))):
+        atomic_write_text(tables_dir / name, text)
+        written.append(tables_dir / name)
     if not pages:
         return written
     rel = [p.relative_to(out) for p in images]
-    readme = ["# divrepro report", "", f"Built from {len(runs)} finished runs in `{where}`.",
-              "", md, "", claims, "", *[x + "\n" for x in sections_md], "## Figures", ""]
-    readme += [f"![{p.stem}]({p.as_posix()})" for p in rel]
+    intro = (f"Built from {len(runs)} finished runs in `{where}`. Each claim of the paper with "
+             "our verdict, its statistic, the budget and seeds it rests on, and whether the "
+             "method ran as intended; then each table beside its figures.")
+
+    def figs(*prefixes: str) -> list[Path]:
+        return [p for p in rel if p.stem.startswith(prefixes)]
+
+    blocks = [("Table 1 (gridworld)", md, figs("heatmap_", "gridworld_curves")),
+              ("Table 1 verdicts and Div-DQN minus each baseline", claims,
+               figs("gridworld_diversity"))]
+    blocks += [(title, text, figs(f"{key}_")) for key, title in
+               (("mujoco", "MuJoCo"), ("atari", "Atari"))
+               if (text := section_md.get(key))]
+    readme = ["# divrepro report", "", intro, "", "## The paper's claims and our verdicts", "",
+              claims_summary]
+    for heading, text, images_ in blocks:
+        readme += [f"## {heading}", "", text, ""]
+        readme += [f"![{p.stem}]({p.as_posix()})" for p in images_] + [""]
     atomic_write_text(Path(out) / "README.md", "\n".join(readme) + "\n")
-    page = ["<!doctype html><html><head><meta charset='utf-8'><title>divrepro report</title>",
-            "<style>body{font-family:sans-serif;max-width:1200px;margin:2em auto}"
-            "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;"
-            "padding:4px 8px}img{max-width:100%}</style></head><body>",
-            "<h1>divrepro report</h1>",
-            f"<p>Built from {len(runs)} finished runs in <code>{html.escape(where)}"
-            "</code>.</p>", _md_table_to_html(md), _md_table_to_html(claims),
-            *[_md_table_to_html(x) for x in sections_md], "<h2>Figures</h2>"]
-    page += [f"<figure><img src='{p.as_posix()}' alt='{p.stem}'><figcaption>{p.stem}"
-             "</figcaption></figure>" for p in rel]
-    page.append("</body></html>")
-    atomic_write_text(Path(out) / "index.html", "\n".join(page) + "\n")
+    atomic_write_text(Path(out) / "index.html",
+                      page_html("divrepro report", intro, claims_summary, blocks))
     written += [Path(out) / "README.md", Path(out) / "index.html"]
     return written

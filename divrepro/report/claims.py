@@ -28,7 +28,7 @@ from divrepro.stats import (
 TOLERANCE = 0.1
 
 
-def _cells(runs: list[Run], reading: str) -> dict[tuple[str, int, str], list[Run]]:
+def gridworld_cells(runs: list[Run], reading: str) -> dict[tuple[str, int, str], list[Run]]:
     out: dict[tuple[str, int, str], list[Run]] = {}
     for run in runs:
         if run.section != "gridworld" or run.progress.empty or run.reading != reading:
@@ -42,14 +42,14 @@ def seed_values(runs: list[Run], reading: str = "scaled"
                 ) -> dict[tuple[str, int, str], np.ndarray]:
     """Each seed's last-ten-episode average per (reward, size, method) cell of one reading."""
     return {k: np.array([float(r.progress["return"].to_numpy()[-10:].mean()) for r in rs])
-            for k, rs in _cells(runs, reading).items()}
+            for k, rs in gridworld_cells(runs, reading).items()}
 
 
 def cell_active(runs: list[Run], reading: str = "scaled"
                 ) -> dict[tuple[str, int, str], bool | None]:
     """Per cell: whether its diversity term was active (activity.py); None for a baseline."""
     return {k: cell_activity([r.active_share for r in rs])[1]
-            for k, rs in _cells(runs, reading).items()}
+            for k, rs in gridworld_cells(runs, reading).items()}
 
 
 def readings(runs: list[Run]) -> list[str]:
@@ -118,15 +118,16 @@ def claim_frame(runs: list[Run], reading: str = "scaled") -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def sparse_strata(runs: list[Run], baseline: str, reading: str = "scaled"
+def sparse_strata(runs: list[Run], baseline: str, reading: str = "scaled", reward: str = "sparse"
                   ) -> list[tuple[np.ndarray, np.ndarray]]:
-    """(Div-DQN, baseline) seed values of each sparse size whose Div-DQN term was active."""
+    """(Div-DQN, baseline) seed values of each size of the ``reward`` grids (the sparse ones
+    unless told) whose Div-DQN term was active."""
     values = seed_values(runs, reading)
     active = cell_active(runs, reading)
-    return [(values[("sparse", s, "div-dqn")], values[("sparse", s, baseline)])
-            for s in sorted({k[1] for k in values if k[0] == "sparse"})
-            if ("sparse", s, "div-dqn") in values and ("sparse", s, baseline) in values
-            and active.get(("sparse", s, "div-dqn")) is not False]
+    return [(values[(reward, s, "div-dqn")], values[(reward, s, baseline)])
+            for s in sorted({k[1] for k in values if k[0] == reward})
+            if (reward, s, "div-dqn") in values and (reward, s, baseline) in values
+            and active.get((reward, s, "div-dqn")) is not False]
 
 
 def stratified_permutation_p(strata: list[tuple[np.ndarray, np.ndarray]],

@@ -1,0 +1,124 @@
+"""The report's first screen: each claim of the paper, our verdict with its statistic, the
+budget and the seeds it rests on, and the evidence that the method ran as intended."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from divrepro.report.claims import (
+    gridworld_cells,
+    readings,
+    sparse_strata,
+    stratified_permutation_p,
+)
+from divrepro.report.load import Run
+from divrepro.stats import stratified_diff_ci
+
+# the paper's gridworld claims (Sec. 4.2): reward setting -> what Div-DQN is said to do
+GRIDWORLD_CLAIMS = {
+    "sparse": "Div-DQN reaches the sparse goal more often than {base}",
+    "deceptive": "Div-DQN escapes the deceptive rewards more often than {base}",
+}
+BASELINES = {"dqn": "DQN", "noisy-dqn": "Noisy-DQN"}
+
+
+@dataclass(frozen=True)
+class Claim:
+    section: str
+    claim: str
+    statistic: str
+    verdict: str
+    budget: str
+    seeds: str
+    evidence: str
+
+
+def verdict_of_interval(lo: float, hi: float) -> str:
+    """Our verdict on "Div beats the baseline" from the 95% CI of Div minus baseline."""
+    if lo > 0:
+        return "supported"
+    if hi < 0:
+        return "contradicted"
+    return "inconclusive"
+
+
+def gridworld_claims(runs: list[Run]) -> list[Claim]:
+    """Each Sec. 4.2 claim under each input reading, pooled over the grid sizes with runs of
+    both methods (stratified bootstrap CI and permutation p, activity.py's active cells only)."""
+    out = []
+    for reading in readings(runs):
+        cells = gridworld_cells(runs, reading)
+        for reward, words in GRIDWORLD_CLAIMS.items():
+            for base, label in BASELINES.items():
+                sizes = sorted(s for (r, s, m) in cells if r == reward and m == "div-dqn"
+                               and (r, s, base) in cells)
+                if not sizes:
+                    continue
+                div_runs = [run for s in sizes for run in cells[(reward, s, "div-dqn")]]
+                shares = [r.active_share for r in div_runs if r.active_share is not None]
+                strata = sparse_strata(runs, base, reading, reward)
+                steps = sorted({int(r.result.get("steps", 0)) for r in div_runs})
+                budget = f"{', '.join(f'{s:,}' for s in steps)} steps per seed"
+                n = min(len(cells[(reward, s, m)]) for s in sizes for m in ("div-dqn", base))
+                seeds = f"{n} per cell; sizes {', '.join(map(str, sizes))}"
+                evidence = (f"Div-DQN term active in {len(strata)} of {len(sizes)} cells"
+                            + (f" (median active share {np.median(shares):.2f})" if shares
+                               else " (no diagnostics)"))
+                claim = f"{words.format(base=label)} ({reading} input)"
+                if not strata:
+                    out.append(Claim("gridworld", claim, "-",
+                                     "not a test: the diversity term was inactive", budget,
+                                     seeds, evidence))
+                    continue
+                est, lo, hi = stratified_diff_ci(strata)
+                p = stratified_permutation_p(strata)
+                stat = (f"Div-DQN minus {label}: {est:+.3f} (95% CI {lo:+.3f}, {hi:+.3f}), "
+                        f"one-sided p = {p:.3f}")
+                out.append(Claim("gridworld", claim, stat, verdict_of_interval(lo, hi), budget,
+                                 seeds, evidence))
+    return out
+
+
+def section_claims(runs: list[Run]) -> list[Claim]:
+    """The MuJoCo and Atari claims, stated with the budget they ran at. Their runs carry no
+    diversity diagnostics yet, so no verdict on the method is drawn from them."""
+    out = []
+    for section, claim, paper_steps in (
+            ("mujoco", "Div-DDPG outperforms DDPG with OU or parameter noise on sparse tasks",
+             {"SparseHalfCheetah": 200_000, "SparseReacher": 100_000}),
+            ("atari", "Div-A2C / Div-DQN discover Freeway's reward faster than the baselines",
+             {"Freeway": 10_000_000})):
+        mine = [r for r in runs if r.section == section]
+        if not mine:
+            continue
+        key = "task" if section == "mujoco" else "game"
+        names = sorted({str(r.spec["env"][key]) for r in mine})
+        steps = sorted({int(r.result.get("steps", 0)) for r in mine})
+        seeds = sorted({r.seed for r in mine})
+        share = min(max(int(r.result.get("steps", 0)) for r in mine
+                        if r.spec["env"][key] == n) / paper_steps.get(n, np.inf) for n in names)
+        budget = f"{', '.join(f'{s:,}' for s in steps)} steps per run"
+        reasons = ["no diversity diagnostics in these runs"]
+        if share < 1:
+            budget += f" ({share:.0%} of the paper's)"
+            reasons.insert(0, f"{share:.0%} of the paper's budget")
+        out.append(Claim(section, claim, f"final scores: tables/{section}_scores.md",
+                         "not a test: " + "; ".join(reasons), budget,
+                         f"{len(seeds)} ({', '.join(names)})",
+                         "not logged (REPRODUCE.md)"))
+    return out
+
+
+def summary_claims(runs: list[Run]) -> list[Claim]:
+    return gridworld_claims(runs) + section_claims(runs)
+
+
+def summary_markdown(claims: list[Claim]) -> str:
+    lines = ["| section | the paper's claim | our verdict | statistic | budget | seeds | "
+             "did the method run as intended? |", "|---|---|---|---|---|---|---|"]
+    for c in claims:
+        lines.append(f"| {c.section} | {c.claim} | **{c.verdict}** | {c.statistic} | "
+                     f"{c.budget} | {c.seeds} | {c.evidence} |")
+    return "\n".join(lines) + "\n"
