@@ -225,6 +225,9 @@ def main() -> None:
             print(f"divrepro: error: {message}", file=sys.stderr)
             sys.exit(err.exit_code or 2)
         raise
+    if code == 130:  # Typer turns a Ctrl-C it catches into exit code 130, silently
+        print("divrepro: interrupted; every file already written is complete (each is written "
+              "whole or not at all); run the same command again to finish", file=sys.stderr)
     sys.exit(code if isinstance(code, int) else 0)
 
 

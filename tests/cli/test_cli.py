@@ -121,3 +121,18 @@ def test_bench_json_prints_one_object_per_row():
     assert all(x["steps_per_s"] > 0 and x["x_sb3"] is None for x in rows)
     assert rows[0]["x_own_1_seed"] == 1.0
     assert rows[1]["steps_per_s"] == pytest.approx(2 * rows[1]["steps_per_s_each_seed"], abs=0.2)
+
+
+def test_interrupted_report_says_so_in_one_line(tmp_path):
+    """Ctrl-C inside a command (here: while the report is being built) is one line, exit 130."""
+    code = ("import sys, divrepro.report.build as b\n"
+            "def stop(*a, **k):\n    raise KeyboardInterrupt\n"
+            "b.build_report = stop\n"
+            f"sys.argv = ['divrepro', 'report', '--runs-dir', {str(tmp_path)!r}]\n"
+            "from divrepro.cli.app import main\nmain()\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=ENV,
+                       timeout=120)
+    assert r.returncode == 130
+    assert r.stderr.strip().splitlines() == [
+        "divrepro: interrupted; every file already written is complete (each is written whole "
+        "or not at all); run the same command again to finish"]
