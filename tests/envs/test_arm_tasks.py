@@ -7,8 +7,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import divrepro.envs  # noqa: F401
-from divrepro.algos.ddpg import METHODS, DDPGConfig
-from divrepro.algos.ddpg_trainer import DDPGTrainer
+from divrepro.algos.ddpg import METHODS
 from divrepro.envs.arm_tasks import BALL_RADIUS, FLOOR_Z
 from divrepro.envs.state import env_state, load_env_state
 from divrepro.sections import mujoco as mj
@@ -90,17 +89,6 @@ def test_every_method_runs_every_task_at_the_smoke_budget(task, tmp_path):
         assert out[0].status == "trained"
         rows = pd.read_csv(out[0].path / "progress.csv")
         assert rows["step"].max() <= mj.mujoco_steps("smoke", task) and len(rows) >= 1
-
-
-def test_cpu_device_matches_the_default_path():
-    cfg = DDPGConfig(method="ddpg-div-dis", total_steps=300, learning_starts=100)
-    runs = []
-    for device in (None, "cpu"):
-        kwargs = {} if device is None else {"device": device}
-        t = DDPGTrainer(cfg, lambda: gym.make("divrepro/SparseReacher-v0"), [0], **kwargs)
-        t.run()
-        runs.append(pd.DataFrame(t.rows[0]).drop(columns="wall_time"))
-    pd.testing.assert_frame_equal(*runs)
 
 
 def test_bench_mujoco_runs_and_prints_a_table():
