@@ -139,13 +139,43 @@ def test_a2c_learns_cartpole_through_the_atari_code_path():
     assert np.mean(returns[-20:]) > 150, returns[-20:]  # random play: about 22
 
 
-def test_div_a2c_freezes_priors_and_weights_them_by_eq9():
+def test_div_a2c_freezes_priors_keeps_the_latest_five():
     cfg = a2c.A2CConfig(method="div-a2c-pro", total_steps=8 * 5 * 30, num_envs=8, prior_every=5)
     trainer = a2c.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
     trainer.run()
     assert len(trainer.priors) == 5  # 30 updates, one prior every 5, the 5 most recent kept
     assert not any(p.requires_grad for prior, _ in trainer.priors for p in prior.parameters())
-    assert math.isfinite(trainer.last_distance) and trainer.alpha > 0
+    assert math.isfinite(trainer.last_distance)
+
+
+@pytest.mark.parametrize(("method", "weights"), [
+    ("div-a2c-pro", [1.0, 0.0, -1.0]),  # Eq. 9 proactive: toward the best prior, from the worst
+    ("div-a2c-rea", [1.0, 0.5, 0.0])])  # reactive: away from the worst prior most
+@pytest.mark.parametrize(("delta", "factor"), [(1e9, 1.01), (-1.0, 0.99)])
+def test_div_a2c_weights_priors_by_eq9_and_moves_alpha_by_eq8(monkeypatch, method, weights,
+                                                                delta, factor):
+    """Priors with mean returns 0, 5 and 10: the weights handed to Eq. 7 are Eq. 9's, and the
+    common alpha follows Eq. 8 exactly (E[D] < delta: x1.01 per update; above: x0.99)."""
+    from dataclasses import replace
+
+    cfg = a2c.A2CConfig(method=method, total_steps=10**6, num_envs=4, prior_every=10**6)
+    cfg = replace(cfg, div=replace(cfg.div, delta=delta))
+    trainer = a2c.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
+    for perf in (0.0, 5.0, 10.0):
+        trainer._freeze_prior()
+        trainer.priors[-1] = (trainer.priors[-1][0], perf)
+    seen = []
+    real = a2c.eq7_diversity
+
+    def spy(logits, prior_logits, prior_alpha, clip_c):
+        seen.append(np.asarray(prior_alpha).tolist())
+        return real(logits, prior_logits, prior_alpha, clip_c)
+
+    monkeypatch.setattr(a2c, "eq7_diversity", spy)
+    for _ in range(3):
+        trainer.update(trainer.rollout())
+    assert seen == [weights] * 3
+    assert trainer.alpha == pytest.approx(cfg.div.alpha_init * factor ** 3, rel=1e-12)
 
 
 def test_dqn_learns_cartpole_through_the_atari_code_path():
