@@ -37,22 +37,32 @@ def test_param_noise_adaptation_by_hand():
 
 
 @pytest.mark.parametrize("env_id", ["divrepro/SparseHalfCheetah-v0", "divrepro/SparseReacher-v0"])
-def test_sparse_mujoco_envs(env_id):
-    env = gym.make(env_id)
-    check_env(env.unwrapped, skip_render_check=True)
-    env.reset(seed=0)
-    rewards = [env.step(env.action_space.sample())[1] for _ in range(20)]
-    assert set(rewards) <= {0.0, 1.0}
+def test_sparse_mujoco_envs_pass_check_env(env_id):
+    check_env(gym.make(env_id).unwrapped, skip_render_check=True)
 
 
-def test_sparse_cheetah_pays_past_the_threshold():
+@pytest.mark.parametrize(("offset", "reward"), [(14.8, 0.0), (15.2, 1.0)])
+def test_sparse_cheetah_pays_past_the_threshold_only(offset, reward):
     env = gym.make("divrepro/SparseHalfCheetah-v0").unwrapped
     env.reset(seed=0)
-    qpos, qvel = env.data.qpos.copy(), env.data.qvel.copy()
-    qpos[0] = env.init_qpos[0] + 15.5
+    qpos, qvel = env.data.qpos.copy(), np.zeros_like(env.data.qvel)
+    qpos[0] = env.init_qpos[0] + offset
     env.set_state(qpos, qvel)
-    _, r, *_ = env.step(np.zeros(6, dtype=np.float32))
-    assert r == 1.0
+    _, r, _, _, info = env.step(np.zeros(6, dtype=np.float32))
+    assert r == reward and abs(info["forward_distance"] - offset) < 0.1
+
+
+@pytest.mark.parametrize(("gap", "reward"), [(0.0, 1.0), (0.03, 1.0), (0.07, 0.0)])
+def test_sparse_reacher_pays_only_within_reach_of_the_target(gap, reward):
+    """The target put on the fingertip, or ``gap`` beside it (threshold 0.05)."""
+    env = gym.make("divrepro/SparseReacher-v0").unwrapped
+    env.reset(seed=0)
+    qpos, qvel = env.data.qpos.copy(), np.zeros_like(env.data.qvel)
+    tip = env.get_body_com("fingertip")[:2]
+    qpos[2:4] = tip + np.array([gap, 0.0]) - env.get_body_com("target")[:2] + qpos[2:4]
+    env.set_state(qpos, qvel)
+    _, r, _, _, info = env.step(np.zeros(2, dtype=np.float32))
+    assert r == reward and info["distance"] == pytest.approx(gap, abs=5e-3)
 
 
 @pytest.mark.parametrize("method", ["ddpg-ou", "ddpg-div-dis"])
@@ -71,7 +81,56 @@ def test_every_method_runs_on_sparse_reacher(method):
     rows = _train(cfg, "divrepro/SparseReacher-v0", [0, 1])
     assert all(len(r) == 8 for r in rows)  # 400 steps of 50-step episodes
     if cfg.diversity:
-        assert rows[0][-1]["alpha"] is not None and rows[0][-1]["distance"] is not None
+        assert all(math.isfinite(r[-1]["distance"]) and r[-1]["distance"] > 0 for r in rows)
+
+
+@pytest.mark.parametrize(("method", "delta", "expected"), [
+    ("ddpg-div-dis", 1e9, 1.01 ** 200),  # E[D] < delta on every update: x1.01 (Eq. 8)
+    ("ddpg-div-dis", -1.0, 0.99 ** 200),  # E[D] > delta: x0.99
+    ("ddpg-div-linear", 0.04, 1.0 - 299 / 300)])  # linear from 1 to 0 over the run
+def test_div_ddpg_alpha_follows_its_rule_inside_the_learner(method, delta, expected):
+    """300 steps, updates from step 100: 200 updates, the last at step 299."""
+    from dataclasses import replace
+
+    cfg = DDPGConfig(method=method, total_steps=300, learning_starts=100)
+    cfg = replace(cfg, div=replace(cfg.div, delta=delta, alpha_init=1.0))
+    trainer = DDPGTrainer(cfg, lambda: gym.make("divrepro/SparseReacher-v0"), [0, 1])
+    trainer.run()
+    assert trainer.learner.alpha == pytest.approx([expected] * 2, rel=1e-9)
+    assert np.isfinite(trainer.learner.last_distance).all()
+    trainer.close()
+
+
+def test_div_ddpg_update_pushes_the_actor_away_from_the_prior_actions():
+    """Eq. 6's sign inside the learner: from the same weights and batch, one update with a
+    large alpha raises the distance between pi(s) and the replay's prior actions a', and more
+    than the same update without the term moves it."""
+    from dataclasses import replace
+
+    from divrepro.algos.ddpg import DDPGLearner, action_mse
+
+    def ratio(alpha: float) -> float:
+        cfg = DDPGConfig(method="ddpg-div-dis", total_steps=10, learning_starts=0,
+                         actor_lr=1e-3)
+        cfg = replace(cfg, div=replace(cfg.div, rule="fixed", alpha_init=alpha, clip_c=10.0))
+        learner = DDPGLearner(cfg, [0], obs_dim=3, act_dim=2, act_scale=1.0)
+        g = torch.Generator().manual_seed(0)
+        obs = torch.randn(1, 64, 3, generator=g)
+        with torch.no_grad():
+            prior = learner.pi(learner.actor, obs) + 0.3 * torch.randn(1, 64, 2, generator=g)
+        batch = {"obs": obs, "actions": prior, "rewards": torch.zeros(1, 64),
+                 "next_obs": obs, "terminated": torch.zeros(1, 64)}
+
+        def distance() -> float:
+            with torch.no_grad():
+                return float(action_mse(learner.pi(learner.actor, obs), prior).mean())
+
+        before = distance()
+        learner.update(batch, 0)
+        return distance() / before
+
+    pushed, plain = ratio(100.0), ratio(0.0)
+    assert pushed > 1.02 and pushed > plain + 0.02, (pushed, plain)  # measured 1.044 vs 1.015
 
 
 def test_mujoco_cli_smoke_and_report(tmp_path):
