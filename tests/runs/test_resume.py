@@ -8,6 +8,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 import torch
@@ -63,9 +64,12 @@ def _cli(*args: str) -> list[str]:
             "--checkpoint-every", "400", *args]
 
 
+def _progress_dir(runs: Path, seed: int) -> Path:
+    return runs / "gridworld" / "deceptive-10" / "div-dqn" / f"seed-{seed}"
+
+
 def _progress(runs: Path, seed: int) -> pd.DataFrame:
-    d = runs / "gridworld" / "deceptive-10" / "div-dqn" / f"seed-{seed}"
-    return pd.read_csv(d / "progress.csv").drop(columns="wall_time")
+    return pd.read_csv(_progress_dir(runs, seed) / "progress.csv").drop(columns="wall_time")
 
 
 @pytest.fixture(scope="module")
@@ -88,12 +92,15 @@ def test_sigkill_then_rerun_matches_uninterrupted(reference, tmp_path):
     proc = subprocess.Popen(_cli("--runs-dir", str(runs)), env=ENV, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
     _wait_for_checkpoint(runs, proc)
-    time.sleep(random.Random().uniform(0.0, 1.5))  # a random point after the first checkpoint
+    time.sleep(random.Random().uniform(0.0, 0.5))  # a random point after the first checkpoint
+    assert proc.poll() is None, "the run finished before the kill: nothing would be resumed"
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     r = subprocess.run(_cli("--runs-dir", str(runs)), env=ENV, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     for seed in (0, 1):
+        history = (_progress_dir(runs, seed) / "history.log").read_text().split()
+        assert "resume" in history and "finish" in history  # it really resumed, then finished
         resumed, ref = _progress(runs, seed), _progress(reference, seed)
         assert not resumed.episode.duplicated().any()
         assert resumed.episode.tolist() == list(range(1, len(resumed) + 1))
@@ -107,9 +114,8 @@ def test_ctrl_c_writes_a_checkpoint_and_resumes(reference, tmp_path):
     _wait_for_checkpoint(runs, proc)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
-    if proc.returncode == 0:
-        pytest.skip("the run finished before Ctrl-C arrived")
-    assert proc.returncode == 130 and "resume" in err and "Traceback" not in err
+    assert proc.returncode == 130, "the run finished before Ctrl-C arrived"
+    assert "resume" in err and "Traceback" not in err
     seed_dir = runs / "gridworld" / "deceptive-10" / "div-dqn" / "seed-0"
     assert "interrupted" in (seed_dir / "history.log").read_text()
     r = subprocess.run(_cli("--runs-dir", str(runs)), env=ENV, capture_output=True, text=True)
@@ -189,9 +195,19 @@ def test_ddpg_resume_is_bit_identical(method):
 
     cfg = DDPGConfig(method=method, total_steps=500, learning_starts=100)
 
-    def make():
-        return DDPGTrainer(cfg, lambda: gym.make("divrepro/SparseReacher-v0"), [0, 1])
+    def make():  # Pendulum: a dense reward, so the compared returns are not all 0
+        return DDPGTrainer(cfg, lambda: gym.make("Pendulum-v1"), [0, 1])
 
     whole, resumed = _split_merge_resume(make, 237)
-    for a, b in zip(resumed.learner.actor.parameters(), whole.learner.actor.parameters()):
-        assert torch.equal(a, b)
+    assert len({r["return"] for r in whole.rows[0]}) > 1
+    a, b = resumed.learner, whole.learner
+    for name in ("actor", "actor_target", "critic", "critic_target", "perturbed"):
+        for x, y in zip(getattr(a, name).parameters(), getattr(b, name).parameters()):
+            assert torch.equal(x, y), name
+    for name in ("alpha", "param_sigma", "last_distance"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    np.testing.assert_array_equal(resumed.ou, whole.ou)  # the OU process's state
+    for opt in ("actor_opt", "critic_opt"):  # Adam's moments and step counts
+        for key, xs in getattr(a, opt).state_dict().items():
+            for x, y in zip(xs, getattr(b, opt).state_dict()[key]):
+                assert torch.equal(x, y), (opt, key)
