@@ -27,11 +27,24 @@ def test_permutation_test_exact_by_hand():
     assert permutation_test(np.array([1.0, 1.0]), np.array([1.0, 1.0])) == 1.0
 
 
-def test_bootstrap_intervals():
+def test_bootstrap_intervals_worked_out_exactly():
     lo, hi = bootstrap_ci(np.array([1.0, 1.0, 1.0]))
     assert lo == hi == 1.0
-    lo, hi = bootstrap_diff_ci(np.array([1.0, 0.8, 0.9]), np.array([0.0, 0.1, 0.0]))
-    assert 0.6 < lo <= hi < 1.0
+    # [0, 0, 0, 1]: a resample's mean is k/4 with k ~ Binomial(4, 1/4); P(k <= 2) = 0.949 and
+    # P(k <= 3) = 0.996, so the 97.5% quantile is 3/4, and P(k = 0) = 0.316 puts the 2.5% at 0.
+    assert bootstrap_ci(np.array([0.0, 0.0, 0.0, 1.0])) == (0.0, 0.75)
+    # the difference with a constant group is the same interval, shifted
+    assert bootstrap_diff_ci(np.array([0.0, 0.0, 0.0, 1.0]), np.full(4, 0.5)) == (-0.5, 0.25)
+
+
+def test_permutation_test_monte_carlo_branch_against_exact_values():
+    """20 values in two groups of 10: 184,756 splits, above the 20,000 of the exact branch."""
+    b = np.zeros(10)
+    one = np.r_[1.0, np.zeros(9)]  # p = P(the single 1 lands in a) = 10 / 20
+    two = np.r_[1.0, 1.0, np.zeros(8)]  # p = C(18, 8) / C(20, 10) = 43,758 / 184,756
+    assert permutation_test(one, b) == pytest.approx(0.5, abs=0.015)
+    assert permutation_test(two, b) == pytest.approx(43_758 / 184_756, abs=0.015)
+    assert permutation_test(two, b, n_perm=200_000) == pytest.approx(43_758 / 184_756)  # exact
 
 
 def test_median_iqr_ignores_missing_seeds():

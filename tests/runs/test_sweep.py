@@ -112,8 +112,10 @@ def test_ray_sweep_survives_a_killed_worker(ray_head, tmp_path):
     ref = tmp_path / "ref"
     method = victim.parent.name
     run_cell(ref, "sparse", 8, method, [0, 1], "smoke", steps=5000, log=lambda m: None)
-    pd.testing.assert_frame_equal(_progress(victim),
-                                  _progress(ref / "gridworld" / "sparse-8" / method / "seed-0"))
+    for seed in (0, 1):  # both seeds of the killed cell (they trained as one ensemble)
+        pd.testing.assert_frame_equal(
+            _progress(victim.parent / f"seed-{seed}"),
+            _progress(ref / "gridworld" / "sparse-8" / method / f"seed-{seed}"))
 
 
 def test_mujoco_sweep_then_rerun_skips_everything(tmp_path):
