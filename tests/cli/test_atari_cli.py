@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+import torch
 
 from divrepro.algos import a2c, dqn_collectors
 from divrepro.envs.atari import make_env
@@ -93,11 +94,8 @@ def test_resume_continues_from_a_checkpoint(family):
     blob = checkpoint.encode(checkpoint.split(part.state_dict(), 0))
     resumed = make()
     resumed.load_state_dict(checkpoint.merge([checkpoint.decode(blob)]))
-    assert resumed.step == part.step and len(resumed.rows[0]) == len(part.rows[0])
-    net = resumed.learner.online if family == "dqn" else resumed.model
-    ref = part.learner.online if family == "dqn" else part.model
-    assert all(np.array_equal(a.detach().numpy(), b.detach().numpy())
-               for a, b in zip(net.parameters(), ref.parameters()))
+    # the whole state: networks, optimiser, replay, RNG streams, alpha, priors, counters
+    assert_same_state(resumed.state_dict(), part.state_dict())
     if family == "a2c":
         assert len(resumed.priors) == len(part.priors) > 0
     resumed.run()
@@ -110,3 +108,51 @@ def test_resume_continues_from_a_checkpoint(family):
         return json.dumps([{k: v for k, v in r.items() if k != "wall_time"} for r in rows])
 
     assert strip(again.rows[0]) == strip(resumed.rows[0])
+
+
+
+def assert_same_state(a, b, path: str = "") -> None:
+    """Two trainer states equal leaf by leaf (tensors, arrays, RNG states, numbers), apart
+    from the wall-clock time."""
+    if isinstance(a, dict):
+        assert set(a) == set(b), path
+        for k in a:
+            if k != "elapsed":
+                assert_same_state(a[k], b[k], f"{path}.{k}")
+    elif isinstance(a, (list, tuple)):
+        assert len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b)):
+            assert_same_state(x, y, f"{path}[{i}]")
+    elif isinstance(a, torch.Tensor):
+        assert torch.equal(a, b), path
+    elif isinstance(a, np.ndarray):
+        np.testing.assert_array_equal(a, b, err_msg=path)
+    elif isinstance(a, float) and np.isnan(a):
+        assert np.isnan(b), path
+    else:
+        assert a == b, path
+
+
+def test_a_real_ale_run_resumed_twice_continues_the_same_way():
+    """Freeway, Div-DQN: a checkpoint at step 150 resumed twice gives identical rows and states
+    (a resumed ALE run starts a fresh episode, so it is compared with itself)."""
+    cfg = ar.atari_dqn_config(method="div-dqn-dis", total_steps=300, learning_starts=100,
+                             buffer_size=300, train_freq=4)
+
+    def make():
+        return dqn_collectors.FrameDQNTrainer(cfg, lambda: make_env("Freeway", 1, 0), 0)
+
+    part = make()
+    part.run(until=150)
+    blob = checkpoint.encode(checkpoint.split(part.state_dict(), 0))
+    twice = []
+    for _ in range(2):
+        t = make()
+        t.load_state_dict(checkpoint.merge([checkpoint.decode(blob)]))
+        assert t.step == 150
+        t.run()
+        twice.append(t)
+        t.close()
+    part.close()
+    assert twice[0].finished and twice[0].learner.updates > 0
+    assert_same_state(twice[0].state_dict(), twice[1].state_dict())
