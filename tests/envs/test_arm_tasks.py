@@ -48,14 +48,20 @@ def test_thrower_holds_the_ball_at_rest_and_scores_the_landing_point():
     env.reset(seed=3)
     act = np.zeros(7)
     act[0] = 2.0
-    rewards, landed = [], []
+    rewards, landed, landing = [], [], []
     for _ in range(100):
-        _, r, *_, info = env.step(act)
+        obs, r, *_, info = env.step(act)
         rewards.append(r)
         landed.append(info["landed"])
+        # minus the distance of the ball (where it is now) to the goal, in the floor plane
+        landing.append(-float(np.linalg.norm(obs[17:19] - obs[20:22])))
     first = landed.index(True)
-    after = np.array(rewards[first:]) + 0.002 * 4.0  # minus the control cost of [2, 0, ...]
-    assert np.allclose(after, after[0])
+    # from the landing on, the reward is minus the landing point's distance to the goal (fixed)
+    # plus the control cost of [2, 0, ...], -0.002 * 4
+    assert landed[first:] == [True] * (100 - first) and first < 99
+    assert rewards[first] == pytest.approx(landing[first] - 0.008)
+    assert rewards[first:] == pytest.approx([landing[first] - 0.008] * (100 - first))
+    assert landing[first] < -0.1 and landing[first - 1] != landing[first]
 
 
 def test_striker_reward_by_hand():
@@ -66,6 +72,28 @@ def test_striker_reward_by_hand():
     near, dist = np.linalg.norm(ball - tip), np.linalg.norm(ball[:2] - goal[:2])
     assert not info["struck"]
     assert r == pytest.approx(-3.0 * dist - 0.5 * near)
+
+
+def test_striker_after_the_strike_scores_the_closest_the_ball_came():
+    """Once the tip came within 0.1 of the ball ("struck"), the distance term is the smallest
+    ball-goal distance so far, not the current one."""
+    env = gym.make("divrepro/Striker-v0")
+    obs, _ = env.reset(seed=1)
+    task = env.unwrapped
+    arm_q, goal = obs[:7].copy(), obs[20:22].copy()
+    task._place(arm_q, task._point("tip") + [0.05, 0.0, 0.0], goal)  # the ball at the tip
+    obs, r, *_, info = env.step(np.zeros(7))
+    assert info["struck"]
+    closest = float(np.linalg.norm(obs[17:19] - goal))
+    assert info["reward_dist"] == pytest.approx(-closest)
+    far = np.r_[goal + [0.0, -1.0], FLOOR_Z + BALL_RADIUS]  # now 1.0 from the goal
+    task._place(obs[:7], far, goal)
+    obs, r, *_, info = env.step(np.zeros(7))
+    now = float(np.linalg.norm(obs[17:19] - goal))
+    near = float(np.linalg.norm(obs[17:20] - obs[14:17]))
+    assert now > closest + 0.3 and info["struck"]
+    assert info["reward_dist"] == pytest.approx(-closest)  # the minimum, not -now
+    assert r == pytest.approx(3.0 * -closest - 0.5 * near)
 
 
 @pytest.mark.parametrize("env_id", ARM_TASKS)
