@@ -63,7 +63,7 @@ def write_gap(runs_dir: Path, out: Path) -> list[Path]:
     tables = Path(out) / "tables"
     tables.mkdir(parents=True, exist_ok=True)
     budget = f"{int(df['steps'].iloc[0]):,} steps per seed" if len(df) else ""
-    header = (f"# The baseline gap: DQN on sparse 50x50 ({budget}, its tuned scaled-input "
+    header = (f"# The baseline gap: DQN on sparse 50x50 ({budget}, DQN with its tuned "
               "preset)\n\n")
     csv, md = tables / "baseline_gap.csv", tables / "baseline_gap.md"
     atomic_write_text(csv, df.to_csv(index=False, float_format="%.4g"))
