@@ -4,11 +4,13 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from divrepro.activity import INACTIVE
-from divrepro.report.claims import sparse_strata, verdict, verdict_frame
+from divrepro.report.claims import claim_frame, sparse_strata, verdict, verdict_frame
 from divrepro.report.load import Run
 from divrepro.report.table1 import table1_frame
+from divrepro.stats import bootstrap_ci
 
 
 def _run(method: str, reward: str, size: int, seed: int, last10: float,
@@ -61,3 +63,23 @@ def test_table1_keeps_the_readings_apart_with_active_shares():
     raw = df.loc[("raw", "sparse", 50, "div-dqn")]
     assert scaled["n_seeds"] == 2 and scaled["mean"] == 0.5 and scaled["active_share"] == 1.0
     assert raw["mean"] == 0.0 and raw["active"] == False  # noqa: E712
+
+
+def test_verdict_by_interval_no_runs_and_the_claim_frame_by_hand():
+    col_paper = {"dqn": 0.3, "noisy-dqn": 0.4, "div-dqn": 1.0}
+    spread = np.array([0.0, 1.0, 0.0, 1.0, 1.0])  # mean 0.6, 0.4 from the paper's 1.0
+    lo, hi = bootstrap_ci(spread)
+    assert hi >= 1.0  # the paper's value is inside our interval: reproduced, by the interval
+    assert verdict(spread, 1.0, {"div-dqn": 0.6}, col_paper, "div-dqn") == "reproduced"
+    tight = np.array([0.6, 0.6, 0.6, 0.6, 0.6])  # the same mean without spread: not
+    assert verdict(tight, 1.0, {"div-dqn": 0.6, "dqn": 0.9}, col_paper, "div-dqn") == "not"
+    runs = (_cell("dqn", [0.0, 0.2]) + _cell("noisy-dqn", [0.5, 0.5])
+            + _cell("div-dqn", [1.0, 0.6], grad_share=0.5))
+    v = verdict_frame(runs).set_index(["reward", "size", "method"])
+    assert v.loc[("sparse", 100, "dqn"), "verdict"] == "no runs"
+    assert v.loc[("sparse", 50, "div-dqn"), "n_seeds"] == 2
+    c = claim_frame(runs).set_index("baseline")
+    assert c.loc["dqn", "diff"] == pytest.approx(0.7) and c.loc["noisy-dqn", "diff"] == (
+        pytest.approx(0.3))
+    assert c.loc["dqn", "p_one_sided"] == pytest.approx(1 / 6)  # only {1.0, 0.6} beats 0.7
+    assert bool(c.loc["dqn", "div_active"]) is True
