@@ -59,7 +59,14 @@ def gap_markdown(df: pd.DataFrame) -> str:
 
 def write_gap(runs_dir: Path, out: Path) -> list[Path]:
     """tables/baseline_gap.{csv,md} from the study's runs under ``runs_dir``."""
-    df = gap_frame(find_runs(runs_dir, tuning=True))
+    return write_gap_table(find_runs(runs_dir, tuning=True), out)
+
+
+def write_gap_table(runs: list[Run], out: Path) -> list[Path]:
+    """tables/baseline_gap.{csv,md} from the study's runs among ``runs`` (none: no files)."""
+    df = gap_frame(runs)
+    if df.empty:
+        return []
     tables = Path(out) / "tables"
     tables.mkdir(parents=True, exist_ok=True)
     budget = f"{int(df['steps'].iloc[0]):,} steps per seed" if len(df) else ""

@@ -42,6 +42,17 @@ def test_gap_runs_record_their_variant_and_stay_out_of_section_tables(tmp_path):
     assert df["n_seeds"].tolist() == [2, 2, 2] and (df["steps"] == 1_200).all()
     written = write_gap(tmp_path, tmp_path / "out")
     assert "| goal-37-37 |" in written[1].read_text()
+    # the report, given the study's runs beside a section's, writes the same table too
+    from divrepro.report.build import build_report
+    from divrepro.sections.gridworld import run_cell
+
+    section = tmp_path.with_name(tmp_path.name + "-section")  # beside, not inside, the study
+    run_cell(section, "sparse", 6, "dqn", [0], "smoke", steps=300)
+    build_report([section, tmp_path], section / "rep", pages=False)
+    assert (section / "rep/tables/baseline_gap.md").read_text() == written[1].read_text()
+    t1 = pd.read_csv(section / "rep/tables/table1.csv").set_index(["reward", "size", "method"])
+    assert t1.loc[("sparse", 50, "dqn"), "n_seeds"] == 0  # the study's sparse-50 DQN runs
+    assert t1.loc[("sparse", 6, "dqn"), "n_seeds"] == 1  # stay out of Table 1
 
 
 def test_gap_frame_counts_first_successes_by_hand(tmp_path):
