@@ -160,3 +160,18 @@ def _train(cfg: DDPGConfig, env_id: str, seeds: list[int]) -> list[list[dict]]:
     trainer.run()
     trainer.close()
     return trainer.rows
+
+
+@pytest.mark.parametrize("method", ["ddpg-param", "ddpg-div-dis"])
+def test_ddpg_seeds_trained_together_stay_independent(method):
+    """Seed 0 batched with seed 1 or with seed 2 logs the same run: no member reads another's
+    weights, replay, noise or alpha (same ensemble size, so the same kernels)."""
+    import pandas as pd
+
+    cfg = DDPGConfig(method=method, total_steps=600, learning_starts=100)
+    with_1, with_2 = _train(cfg, "Pendulum-v1", [0, 1]), _train(cfg, "Pendulum-v1", [0, 2])
+    a, b = (pd.DataFrame(r[0]).drop(columns="wall_time") for r in (with_1, with_2))
+    assert len(a) == 3 and a["return"].nunique() == 3
+    pd.testing.assert_frame_equal(a, b)
+    assert not pd.DataFrame(with_1[1]).drop(columns="wall_time").equals(
+        pd.DataFrame(with_2[1]).drop(columns="wall_time"))
