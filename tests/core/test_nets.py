@@ -124,3 +124,44 @@ def test_lean_adam_matches_torch_adam():
             opt.step()
     for pa, pb in zip(a.parameters(), b.parameters()):
         torch.testing.assert_close(pa, pb)
+
+
+def test_div_dqn_update_pushes_q_away_from_the_prior_q():
+    """Eq. 5's sign inside the learner: from the same weights and batch, one update with a
+    large alpha raises KL(softmax Q || softmax Q') and more than the update without it."""
+    from divrepro.diversity import softmax_policy_kl
+
+    def ratio(alpha: float) -> float:
+        div = DiversityConfig(rule="fixed", alpha_init=alpha, alpha_max=1e6, clip_c=10.0)
+        learner = _learner(DQNConfig(method="div-dqn", div=div), [0])
+        batch = _batch(1, b=64, seed=1)
+
+        def kl() -> float:
+            with torch.no_grad():
+                q = learner.online(batch["obs"])
+                return float(softmax_policy_kl(q, batch["q_prior"]).mean())
+
+        before = kl()
+        learner.update(batch, 0)
+        return kl() / before
+
+    pushed, plain = ratio(100.0), ratio(0.0)
+    assert pushed > 1.02 and pushed > plain + 0.02, (pushed, plain)  # measured 1.033 vs 0.999
+
+
+def test_frame_dqn_alpha_follows_eq8_inside_the_atari_learner():
+    """The single-network path (Atari, CartPole here) applies Eq. 8 once per update."""
+    from dataclasses import replace
+
+    from divrepro.algos.dqn_collectors import FrameDQNTrainer
+    from divrepro.envs.atari import make_env
+    from divrepro.sections.atari import atari_dqn_config
+
+    cfg = atari_dqn_config(method="div-dqn-dis", total_steps=300, learning_starts=100,
+                           buffer_size=300, train_freq=4)
+    cfg = replace(cfg, div=replace(cfg.div, delta=1e9, alpha_init=1.0, alpha_max=1e6))
+    trainer = FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
+    trainer.run()
+    n = trainer.learner.updates
+    assert n == 50  # steps 100, 104, ..., 296
+    np.testing.assert_allclose(trainer.learner.alpha, [1.01 ** n], rtol=1e-12)
