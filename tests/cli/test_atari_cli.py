@@ -156,3 +156,31 @@ def test_a_real_ale_run_resumed_twice_continues_the_same_way():
     part.close()
     assert twice[0].finished and twice[0].learner.updates > 0
     assert_same_state(twice[0].state_dict(), twice[1].state_dict())
+
+
+def test_atari_cli_resumes_a_killed_freeway_run(tmp_path):
+    """`divrepro atari` killed (SIGKILL) after its first checkpoint; the same command again
+    resumes it (history.log says so) and finishes it."""
+    import signal
+    import time
+
+    runs = tmp_path / "runs"
+    cmd = CLI + ["atari", "--game", "Freeway", "--method", "dqn", "--seeds", "1", "--budget",
+                 "smoke", "--steps", "1500", "--checkpoint-every", "300", "--device", "cpu",
+                 "--runs-dir", str(runs)]
+    seed_dir = runs / "atari" / "Freeway" / "dqn" / "seed-0"
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 300
+    while not (seed_dir / "checkpoint.pt").exists() and time.time() < deadline:
+        time.sleep(0.05)
+    assert proc.poll() is None, "the run finished before the kill"
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert not (seed_dir / "result.json").exists()
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    events = [line.split()[2] for line in (seed_dir / "history.log").read_text().splitlines()]
+    assert events[0] == "start" and "resume" in events and events[-1] == "finish", events
+    assert json.loads((seed_dir / "result.json").read_text())["steps"] == 1500
+    # a Freeway episode lasts 2,048 agent steps, so none has ended yet: the header alone
+    assert list(pd.read_csv(seed_dir / "progress.csv").columns[:2]) == ["step", "frames"]
