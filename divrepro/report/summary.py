@@ -90,10 +90,10 @@ def section_claims(runs: list[Run]) -> list[Claim]:
              {"SparseHalfCheetah": 200_000, "SparseReacher": 100_000}),
             ("atari", "Div-A2C / Div-DQN discover Freeway's reward faster than the baselines",
              {"Freeway": 10_000_000})):
-        mine = [r for r in runs if r.section == section]
+        key = "task" if section == "mujoco" else "game"
+        mine = [r for r in runs if r.section == section and r.spec["env"][key] in paper_steps]
         if not mine:
             continue
-        key = "task" if section == "mujoco" else "game"
         names = sorted({str(r.spec["env"][key]) for r in mine})
         steps = sorted({int(r.result.get("steps", 0)) for r in mine})
         seeds = sorted({r.seed for r in mine})
