@@ -112,6 +112,8 @@ class VisitCounts:
 
     def fold(self) -> None:
         """Merge the buffered steps and the reset counts into each env's (cells, counts)."""
+        if self._pos == 0 and not self.starts.any():
+            return  # nothing new since the last fold
         for k in range(self.n):
             ids = np.concatenate([self.cells[k], self._buf[: self._pos, k], [0]])
             weights = np.concatenate([self.counts[k], np.ones(self._pos, dtype=np.int64),

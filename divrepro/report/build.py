@@ -11,7 +11,7 @@ from divrepro.core.errors import UserError
 from divrepro.report import figures, scores
 from divrepro.report.claims import claim_frame, claims_markdown, readings, verdict_frame
 from divrepro.report.gap import write_gap_table
-from divrepro.report.load import find_runs
+from divrepro.report.load import find_runs, is_section_run, no_runs_error
 from divrepro.report.page import page_html
 from divrepro.report.summary import summary_claims, summary_markdown
 from divrepro.report.table1 import table1_frame, table1_latex, table1_markdown
@@ -42,14 +42,14 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True) -> 
     """
     dirs = [Path(runs_dir)] if isinstance(runs_dir, (str, Path)) else [Path(d) for d in runs_dir]
     every = [run for d in dirs for run in find_runs(d, tuning=True)]
-    runs = [r for r in every if not ({"tune", "study"} & set(r.spec))]  # the sections' runs
+    runs = [r for r in every if is_section_run(r)]
     if not runs:
-        find_runs(dirs[0])  # raises the "no finished runs" error, with its hint
+        raise no_runs_error(dirs[0])
     where = ", ".join(str(d) for d in dirs)
     tables_dir, figs_dir = _prepare(Path(out))
     written: list[Path] = []
 
-    gap_files = write_gap_table(every, out)  # the baseline-gap study, when its runs are given
+    gap_files, gap_md = write_gap_table(every, out)  # the baseline-gap study, if given
     written += gap_files
     df = table1_frame(runs)
     md = table1_markdown(df)
@@ -128,9 +128,8 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True) -> 
     blocks = [("Table 1 (gridworld)", md, figs("heatmap_", "gridworld_curves")),
               ("Table 1 verdicts and Div-DQN minus each baseline", claims,
                figs("gridworld_diversity"))]
-    if gap_files:
-        blocks.append(("The baseline gap: what makes our DQN strong", gap_files[1].read_text()
-                       .split("\n", 2)[2], []))
+    if gap_md:
+        blocks.append(("The baseline gap: what makes our DQN strong", gap_md, []))
     blocks += [(title, text, figs(f"{key}_")) for key, title in
                (("mujoco", "MuJoCo"), ("atari", "Atari"))
                if (text := section_md.get(key))]

@@ -59,14 +59,15 @@ def gap_markdown(df: pd.DataFrame) -> str:
 
 def write_gap(runs_dir: Path, out: Path) -> list[Path]:
     """tables/baseline_gap.{csv,md} from the study's runs under ``runs_dir``."""
-    return write_gap_table(find_runs(runs_dir, tuning=True), out)
+    return write_gap_table(find_runs(runs_dir, tuning=True), out)[0]
 
 
-def write_gap_table(runs: list[Run], out: Path) -> list[Path]:
-    """tables/baseline_gap.{csv,md} from the study's runs among ``runs`` (none: no files)."""
+def write_gap_table(runs: list[Run], out: Path) -> tuple[list[Path], str]:
+    """tables/baseline_gap.{csv,md} from the study's runs among ``runs``, and the table's
+    Markdown (no study runs: no files, "")."""
     df = gap_frame(runs)
     if df.empty:
-        return []
+        return [], ""
     tables = Path(out) / "tables"
     tables.mkdir(parents=True, exist_ok=True)
     budget = f"{int(df['steps'].iloc[0]):,} steps per seed" if len(df) else ""
@@ -74,5 +75,6 @@ def write_gap_table(runs: list[Run], out: Path) -> list[Path]:
               "preset)\n\n")
     csv, md = tables / "baseline_gap.csv", tables / "baseline_gap.md"
     atomic_write_text(csv, df.to_csv(index=False, float_format="%.4g"))
-    atomic_write_text(md, header + gap_markdown(df))
-    return [csv, md]
+    table = gap_markdown(df)
+    atomic_write_text(md, header + table)
+    return [csv, md], table

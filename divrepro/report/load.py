@@ -49,32 +49,38 @@ class Run:
     def visits(self, max_side: int = 1024) -> np.ndarray | None:
         """The (side, side) visit counts: the whole grid, or for a grid wider than
         ``max_side`` cells its counts summed over square blocks of cells (for drawing)."""
-        packed = self.path / "visits.npz"
-        if packed.exists():
-            with np.load(packed) as f:
-                if "cells" in f:  # sparse: the visited cells and their counts
-                    return bin_visits(int(f["size"]), f["cells"], f["counts"], max_side)
-                dense = f["visits"]  # the older dense form (runs exported before sparse counts)
-        elif (self.path / "visits.npy").exists():
-            dense = np.load(self.path / "visits.npy")
-        else:
+        sparse = self.visits_sparse()
+        if sparse is None:
             return None
-        cells = np.flatnonzero(dense)
-        return bin_visits(dense.shape[0], cells, dense.reshape(-1)[cells], max_side)
+        return bin_visits(int(sparse["size"]), sparse["cells"], sparse["counts"], max_side)
 
     def visits_sparse(self) -> dict[str, np.ndarray] | None:
-        """The run's visits in the sparse form of visits.npz (size, cells, counts)."""
+        """The run's visits in the sparse form of visits.npz (size, cells, counts), read from
+        that or from the older dense form (visits.npy, or a visits.npz holding ``visits``)."""
         packed = self.path / "visits.npz"
         if packed.exists():
             with np.load(packed) as f:
                 if "cells" in f:
                     return {k: f[k] for k in ("size", "cells", "counts")}
-        dense = self.visits(max_side=1 << 62)
-        if dense is None:
+                dense = f["visits"]
+        elif (self.path / "visits.npy").exists():
+            dense = np.load(self.path / "visits.npy")
+        else:
             return None
-        cells = np.flatnonzero(dense)
-        return {"size": np.int64(dense.shape[0]), "cells": cells.astype(np.int64),
+        cells = np.flatnonzero(dense).astype(np.int64)
+        return {"size": np.int64(dense.shape[0]), "cells": cells,
                 "counts": dense.reshape(-1)[cells]}
+
+
+def is_section_run(run: Run) -> bool:
+    """A run a section's tables report: not a tuning run (``divrepro tune``) nor a side-study
+    run (``divrepro gap``)."""
+    return not ({"tune", "study"} & set(run.spec))
+
+
+def no_runs_error(runs_dir: Path) -> UserError:
+    return UserError(f"no finished runs under {runs_dir}; run e.g. "
+                     f"'divrepro gridworld --budget smoke --runs-dir {runs_dir}' first")
 
 
 def bin_visits(size: int, cells: np.ndarray, counts: np.ndarray, max_side: int) -> np.ndarray:
@@ -110,10 +116,7 @@ def find_runs(runs_dir: Path, tuning: bool = False) -> list[Run]:
     if not runs_dir.is_dir():
         raise UserError(f"runs directory {runs_dir} does not exist")
     runs = [r for r in (load_run(p.parent) for p in sorted(runs_dir.rglob("result.json")))
-            if tuning or not ({"tune", "study"} & set(r.spec))]
+            if tuning or is_section_run(r)]
     if not runs:
-        raise UserError(
-            f"no finished runs under {runs_dir}; run e.g. "
-            f"'divrepro gridworld --budget smoke --runs-dir {runs_dir}' first"
-        )
+        raise no_runs_error(runs_dir)
     return runs
