@@ -12,7 +12,9 @@ if ! command -v chromium >/dev/null 2>&1 && [ "$(id -u)" = 0 ] && command -v apt
 fi
 "$PY" -m ruff check divrepro tests
 set +e
-"$PY" -m pytest tests -p no:cacheprovider
+# Two workers, one per core; --dist loadfile keeps each file (its module fixtures, the Ray
+# head tests of test_sweep.py) in one worker, so no fixture runs twice and no two Ray heads meet.
+"$PY" -m pytest tests -p no:cacheprovider -n 2 --dist loadfile
 status=$?
 set -e
 if [ "$status" -eq 5 ]; then
