@@ -36,6 +36,17 @@ def categorical_kl(logits: torch.Tensor, prior_logits: torch.Tensor) -> torch.Te
     return softmax_policy_kl(logits, prior_logits)
 
 
+def argmax_target_kl(logits: torch.Tensor, prior_logits: torch.Tensor) -> torch.Tensor:
+    """D_KL(onehot(argmax pi'(s)) || pi(s)) = -log pi(a' | s), a' = argmax pi'(s): the prior as
+    a one-hot of its greedy action, the target the authors' own A2C code uses by default.
+
+    KL(pi || onehot) would be infinite wherever pi puts mass off a', so the one-hot stands on
+    the left; the result is the cross-entropy of pi against a'. Shapes: (..., A) -> (...).
+    """
+    target = prior_logits.detach().argmax(dim=-1, keepdim=True)
+    return -F.log_softmax(logits, dim=-1).gather(-1, target).squeeze(-1)
+
+
 def action_mse(action: torch.Tensor, prior_action: torch.Tensor) -> torch.Tensor:
     """D(pi(s), a') as the mean squared error between actions (Sec. 3.1, Eq. 6).
 

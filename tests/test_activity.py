@@ -28,3 +28,18 @@ def test_cell_activity_is_the_median_seed():
     assert cell_activity([0.9, 0.2, 0.6]) == (0.6, True)
     assert cell_activity([0.9, 0.2, 0.1]) == (0.2, False)
     assert cell_activity([None]) == (None, None)
+
+
+@pytest.mark.parametrize("members", [True, False])
+def test_gradient_share_by_hand(members):
+    """L = sum(a * y), alpha E[clip D] = sum(b * y): the gradients are a and b, so the share is
+    |b| / (|a| + |b|) = 5 / (sqrt(2) + 5). A one-member output may lack the member axis."""
+    import torch
+
+    from divrepro.core.diagnostics import gradient_share
+
+    y = torch.ones((1, 2, 2) if members else (2, 2), requires_grad=True)
+    a = torch.tensor([[1.0, 0.0], [0.0, 1.0]])
+    b = torch.tensor([[3.0, 0.0], [4.0, 0.0]])
+    share = gradient_share((y * a).sum()[None], (y * b).sum()[None], y)
+    assert share.tolist() == pytest.approx([5.0 / (2 ** 0.5 + 5.0)])

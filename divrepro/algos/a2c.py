@@ -27,9 +27,11 @@ from divrepro.algos.cnn import ActorCritic
 from divrepro.algos.icm import ICM
 from divrepro.core import rng
 from divrepro.core.config import DiversityConfig, MethodConfig
+from divrepro.core.diagnostics import GRAD_EVERY, DiversityWindow, gradient_share, with_diagnostics
 from divrepro.core.noisy import reset_noise
 from divrepro.core.trainer import Trainer
 from divrepro.diversity import (
+    argmax_target_kl,
     categorical_kl,
     clip_distance,
     performance_based_alpha,
@@ -37,6 +39,7 @@ from divrepro.diversity import (
 from divrepro.envs.atari import FRAME_SKIP, EpisodeTracker, as_batch, obs_shape
 
 METHODS = ("a2c", "noisy-a2c", "curiosity-a2c", "div-a2c-pro", "div-a2c-rea")
+PRIOR_TARGETS = ("soft", "argmax")
 
 
 @dataclass(frozen=True)
@@ -67,6 +70,15 @@ class A2CConfig(MethodConfig):
     icm_lr: float = 1e-3
     clip_rewards: bool = True
     life_loss_terminal: bool = True
+    # Eq. (7)'s pi': "soft", the prior's softmax policy, as the paper writes the KL; "argmax",
+    # a one-hot of its greedy action (diversity.argmax_target_kl), as the authors' code does
+    prior_target: str = "soft"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.prior_target not in PRIOR_TARGETS:
+            raise ValueError(f"unknown prior target {self.prior_target!r}; choose from "
+                             f"{', '.join(PRIOR_TARGETS)}")
 
     @property
     def prior_mode(self) -> str:
@@ -96,17 +108,22 @@ def a2c_loss(logits: torch.Tensor, values: torch.Tensor, actions: torch.Tensor,
 
 
 def eq7_diversity(logits: torch.Tensor, prior_logits: list[torch.Tensor],
-                  prior_alpha: np.ndarray, clip_c: float) -> tuple[torch.Tensor, torch.Tensor]:
-    """E_s[mean_pi' alpha_pi' clip(D_KL(pi(s) || pi'(s)))] (Eq. 7 without the common alpha), and
-    the unclipped mean KL for Eq. (8). logits (B, A), n priors of (B, A), prior_alpha (n,)."""
-    kls = torch.stack([categorical_kl(logits, p) for p in prior_logits])  # (n, B)
+                  prior_alpha: np.ndarray, clip_c: float, target: str = "soft"
+                  ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """E_s[mean_pi' alpha_pi' clip(D_KL(pi(s) || pi'(s)))] (Eq. 7 without the common alpha),
+    the unclipped mean KL for Eq. (8), and the share of (prior, state) KLs clipped.
+    logits (B, A), n priors of (B, A), prior_alpha (n,); ``target`` "argmax" replaces each
+    pi' by a one-hot of its greedy action (diversity.argmax_target_kl)."""
+    kl = categorical_kl if target == "soft" else argmax_target_kl
+    kls = torch.stack([kl(logits, p) for p in prior_logits])  # (n, B)
     w = torch.as_tensor(prior_alpha, dtype=kls.dtype, device=kls.device)[:, None]
-    return (w * clip_distance(kls, clip_c)).mean(), kls.detach().mean()
+    clipped_share = (kls.detach().abs() > clip_c).float().mean()
+    return (w * clip_distance(kls, clip_c)).mean(), kls.detach().mean(), clipped_share
 
 
 class A2CTrainer(Trainer):
-    columns = ("step", "frames", "episode", "return", "length", "success", "epsilon", "alpha",
-               "distance", "wall_time")
+    columns = with_diagnostics(("step", "frames", "episode", "return", "length", "success",
+                                "epsilon", "alpha", "distance", "wall_time"))
 
     def __init__(self, cfg: A2CConfig, make_env: Callable[[int], gym.vector.VectorEnv],
                  seed: int, device: torch.device | str = "cpu") -> None:
@@ -131,6 +148,8 @@ class A2CTrainer(Trainer):
         self.noise_gen = rng.torch_stream(seed, rng.NOISE)
         self.alpha = float(cfg.initial_alpha(1)[0])
         self.last_distance = float("nan")
+        # the diversity term's evidence (core/diagnostics.py), over the updates that have priors
+        self.window = DiversityWindow(1)
         self.updates, self.episodes = 0, 0
         self._start_episodes()
 
@@ -199,9 +218,17 @@ class A2CTrainer(Trainer):
                 prior_logits = [p(obs)[0] for p, _ in self.priors]
             perf = np.array([perf for _, perf in self.priors])
             prior_alpha = performance_based_alpha(perf, cfg.prior_mode)  # Eq. (9)
-            div, mean_kl = eq7_diversity(logits, prior_logits, prior_alpha, cfg.div.clip_c)
+            div, mean_kl, clipped = eq7_diversity(logits, prior_logits, prior_alpha,
+                                                  cfg.div.clip_c, cfg.prior_target)
+            share = None
+            if self.updates % GRAD_EVERY == 0:  # at the logits, where both terms meet
+                share = gradient_share(loss[None], (self.alpha * div)[None], logits)
+                share = share.cpu().numpy()
             loss = loss - self.alpha * div
             self.last_distance = float(mean_kl)
+            a, bounds = self.alpha, cfg.div
+            self.window.add(np.array([self.last_distance]), np.array([a <= bounds.alpha_min]),
+                            np.array([a >= bounds.alpha_max]), np.array([float(clipped)]), share)
             self.alpha = float(cfg.next_alpha(  # Eq. (8), bounded
                 np.array([self.alpha]), np.array([self.last_distance]), self.step)[0])
         self.opt.zero_grad()
@@ -232,6 +259,7 @@ class A2CTrainer(Trainer):
             "return": ret, "length": length, "success": None, "epsilon": None,
             "alpha": self.alpha if self.cfg.diversity else None,
             "distance": self.last_distance if self.cfg.diversity else None,
+            **(self.window.pop(0) if self.cfg.diversity else {}),
             "wall_time": round(self.wall(), 3)})
 
     def seed_state(self) -> dict[str, Any]:
@@ -241,7 +269,7 @@ class A2CTrainer(Trainer):
               "recent_returns": list(self.recent_returns), "gen": self.gen.get_state(),
               "noise_gen": self.noise_gen.get_state(),
               "alpha": self.alpha, "last_distance": self.last_distance,
-              "episodes": self.episodes, "updates": self.updates}
+              "window": self.window.state(), "episodes": self.episodes, "updates": self.updates}
         if self.icm is not None:
             st["icm"], st["icm_opt"] = self.icm.state_dict(), self.icm_opt.state_dict()
         return {"state": [st]}
@@ -259,6 +287,8 @@ class A2CTrainer(Trainer):
         self.gen.set_state(st["gen"])
         self.noise_gen.set_state(st["noise_gen"])
         self.alpha, self.last_distance = st["alpha"], st["last_distance"]
+        if "window" in st:  # checkpoints from before the diagnostics have none
+            self.window.load(st["window"])
         self.episodes, self.updates = st["episodes"], st["updates"]
         if self.icm is not None:
             self.icm.load_state_dict(st["icm"])

@@ -18,6 +18,7 @@ import torch
 
 from divrepro.core import rng
 from divrepro.core.config import DiversityConfig, MethodConfig
+from divrepro.core.diagnostics import GRAD_EVERY, DiversityWindow, gradient_share
 from divrepro.core.nets import EnsembleMLP, seed_generators
 from divrepro.core.optim import LeanAdam
 from divrepro.diversity import (
@@ -109,6 +110,8 @@ class DDPGLearner:
         self.alpha = cfg.initial_alpha(self.n)
         self.param_sigma = np.full(self.n, cfg.param_sigma_init)
         self.last_distance = np.full(self.n, np.nan)
+        self.window = DiversityWindow(self.n)  # the diversity term's evidence (diagnostics.py)
+        self.updates = 0
 
     def pi(self, net: EnsembleMLP, obs: torch.Tensor) -> torch.Tensor:
         return torch.tanh(net(obs)) * self.act_scale
@@ -152,10 +155,20 @@ class DDPGLearner:
         if cfg.diversity is not None:
             distance = action_mse(pi, batch["actions"])  # prior actions a' from the replay
             alpha = torch.from_numpy(self.alpha.astype(np.float32)).to(self.device)
-            loss_a = diversity_loss(loss_a, clip_distance(distance, cfg.div.clip_c), alpha)
+            clipped = clip_distance(distance, cfg.div.clip_c)
+            share = None
+            if self.updates % GRAD_EVERY == 0:  # at pi(s), where Q and the MSE meet
+                share = gradient_share(loss_a, alpha * clipped.mean(dim=-1), pi).cpu().numpy()
+            loss_a = diversity_loss(loss_a, clipped, alpha)
             mean_distance = distance.detach().mean(dim=-1).cpu().numpy().astype(np.float64)
             self.last_distance = mean_distance
+            div = cfg.div
+            self.window.add(mean_distance, self.alpha <= div.alpha_min,
+                            self.alpha >= div.alpha_max,
+                            (distance.detach() > div.clip_c).float().mean(-1).cpu().numpy(),
+                            share)
             self.alpha = cfg.next_alpha(self.alpha, mean_distance, step)
+        self.updates += 1
         self.actor_opt.zero_grad()
         loss_a.sum().backward()
         self.actor_opt.step()

@@ -11,14 +11,17 @@ import torch
 
 from divrepro.algos.ddpg import DDPGConfig, DDPGLearner, ou_step
 from divrepro.core import rng
+from divrepro.core.diagnostics import with_diagnostics
 from divrepro.core.replay import EnsembleReplay
 from divrepro.core.trainer import Trainer
 from divrepro.envs.state import env_state, load_env_state
+from divrepro.runs import PROGRESS_COLUMNS
 
 
 class DDPGTrainer(Trainer):
     """E = len(seeds) copies of ``make_env()``: act, store, one update per step."""
 
+    columns = with_diagnostics(PROGRESS_COLUMNS)
     _NETS = ("actor", "actor_target", "perturbed", "critic", "critic_target")
 
     def __init__(self, cfg: DDPGConfig, make_env: Callable[[], gym.Env], seeds: list[int],
@@ -85,6 +88,7 @@ class DDPGTrainer(Trainer):
         idx = np.flatnonzero(done)
         for k in idx:
             self.episodes[k] += 1
+            window = learner.window.pop(k) if cfg.diversity else {}
             self.rows[k].append({
                 "step": step + 1, "episode": int(self.episodes[k]),
                 "return": float(self.ep_ret[k]), "length": int(self.ep_len[k]),
@@ -92,7 +96,7 @@ class DDPGTrainer(Trainer):
                 "alpha": float(learner.alpha[k]) if cfg.diversity else None,
                 "distance": (float(learner.last_distance[k])
                              if cfg.diversity or self.param else None),
-                "wall_time": round(self.wall(), 3),
+                **window, "wall_time": round(self.wall(), 3),
             })
             self.obs[k] = self.envs[k].reset()[0]
             self.ou[k] = 0.0
@@ -116,7 +120,8 @@ class DDPGTrainer(Trainer):
             per_seed[opt] = {"exp_avgs": list(o.exp_avgs), "exp_avg_sqs": list(o.exp_avg_sqs)}
         return {**per_seed,
                 "alpha": L.alpha.copy(), "param_sigma": L.param_sigma.copy(),
-                "last_distance": L.last_distance.copy(),
+                "last_distance": L.last_distance.copy(), "window": L.window.state(),
+                "updates": np.full(len(self.seeds), L.updates),
                 "replay": {k: v for k, v in replay.items() if isinstance(v, np.ndarray)},
                 "streams": rng.seed_state(self.streams),
                 "perturb_rngs": [r.bit_generator.state for r in self.perturb_rngs],
@@ -134,6 +139,9 @@ class DDPGTrainer(Trainer):
         L.alpha = np.array(ps["alpha"], dtype=np.float64)
         L.param_sigma = np.array(ps["param_sigma"], dtype=np.float64)
         L.last_distance = np.array(ps["last_distance"], dtype=np.float64)
+        if "window" in ps:  # checkpoints from before the diagnostics have none
+            L.window.load(ps["window"])
+            L.updates = int(np.asarray(ps["updates"])[0])
         self.replay.load_state({**ps["replay"], "ptr": shared["replay_ptr"],
                                 "size": shared["replay_size"]})
         rng.load_state(self.streams, ps, shared)

@@ -27,7 +27,7 @@ from torch.nn import functional as F
 
 from divrepro.algos.icm import ICM
 from divrepro.core.config import DiversityConfig, MethodConfig
-from divrepro.core.diagnostics import DiversityWindow
+from divrepro.core.diagnostics import GRAD_EVERY, DiversityWindow, gradient_share
 from divrepro.core.members import MemberSchedules
 from divrepro.core.optim import SIMD_BLOCK, LeanAdam
 from divrepro.diversity import clip_distance, diversity_loss, softmax_policy_kl
@@ -115,21 +115,6 @@ def eq5_loss(td: torch.Tensor, q_all: torch.Tensor, q_prior: torch.Tensor,
     return diversity_loss(td, clipped, alpha), distance, clipped
 
 
-def gradient_share(td: torch.Tensor, div_term: torch.Tensor, q_all: torch.Tensor
-                   ) -> torch.Tensor:
-    """The diversity term's share of the loss gradient at the Q-values, per member:
-    |d(alpha E[clip D])/dQ| / (|dL_DQN/dQ| + |d(alpha E[clip D])/dQ|), in [0, 1].
-
-    Shapes: td (E,), div_term (E,) = alpha E[clip D], q_all (E, B, A) -> (E,). Measured at the
-    network's output, where both terms meet, so it costs two small backward passes, not two
-    through the network. The graph is kept for the update's own backward pass.
-    """
-    g_td, = torch.autograd.grad(td.sum(), q_all, retain_graph=True)
-    g_div, = torch.autograd.grad(div_term.sum(), q_all, retain_graph=True)
-    n_td, n_div = g_td.flatten(1).norm(dim=1), g_div.flatten(1).norm(dim=1)
-    return n_div / (n_td + n_div).clamp_min(1e-30)
-
-
 class SingleNet(nn.Module):
     """One network (Atari's CNN) seen as a one-member ensemble: (1, B, ...) -> (1, B, A)."""
 
@@ -163,7 +148,7 @@ class DQNLearner:
     core/members.py: alpha rule, alpha_0, bounds, delta, c and the epsilon schedule.
     """
 
-    grad_every = 10  # updates between two samples of the gradient share (diagnostics)
+    grad_every = GRAD_EVERY  # updates between two samples of the gradient share
 
     def __init__(self, cfg: DQNConfig, n: int, make_net: Callable[[], nn.Module], ensemble: bool,
                  device: torch.device | str = "cpu",

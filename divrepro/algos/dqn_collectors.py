@@ -24,7 +24,7 @@ from divrepro.algos.cnn import QNetwork
 from divrepro.algos.dqn import DQNConfig, DQNLearner, SingleNet
 from divrepro.algos.icm import ICM
 from divrepro.core import rng
-from divrepro.core.diagnostics import DIAGNOSTIC_COLUMNS
+from divrepro.core.diagnostics import with_diagnostics
 from divrepro.core.frame_replay import FrameReplay
 from divrepro.core.nets import EnsembleMLP, seed_generators
 from divrepro.core.noisy import reset_noise
@@ -34,7 +34,7 @@ from divrepro.envs.atari import FRAME_SKIP, EpisodeTracker, as_batch, obs_shape
 from divrepro.runs import PROGRESS_COLUMNS
 
 # progress.csv of a DQN run: the common columns, then the diversity diagnostics
-DQN_COLUMNS = (*PROGRESS_COLUMNS[:-1], *DIAGNOSTIC_COLUMNS, PROGRESS_COLUMNS[-1])
+DQN_COLUMNS = with_diagnostics(PROGRESS_COLUMNS)
 
 
 class VecEnv(Protocol):

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from types import SimpleNamespace
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -25,6 +25,10 @@ from divrepro.cli.options import (
     run_options,
 )
 from divrepro.core.errors import UserError
+
+PRIOR_TARGET_HELP = ("Div-A2C's prior pi' in Eq. (7): soft (its softmax policy, as the paper "
+                     "writes the KL) or argmax (a one-hot of its greedy action, as the authors' "
+                     "code); REPRODUCE.md says why soft is the default. [default: soft]")
 
 sweep_app = typer.Typer(help="Run a whole section's grid: resumable, locked, parallel.",
                         no_args_is_help=True, rich_markup_mode=None)
@@ -73,23 +77,31 @@ def sweep_atari(
     launch: SimpleNamespace,
     replay_size: Annotated[int | None, typer.Option(
         help="DQN replay capacity in transitions. [default: 1,000,000]")] = None,
+    prior_target: Annotated[str | None, typer.Option(help=PRIOR_TARGET_HELP)] = None,
 ) -> None:
     """Every (game, method) cell of Figs. 3-4 asked for: skipped, resumed or trained."""
     from divrepro.runs.sweep import section_tasks
 
     check_sweep_args(launch, run.checkpoint_every)
-    options = replay_options(replay_size)
+    options = atari_options(replay_size, prior_target)
     pairs, seed_list = named_selection("atari", "--game", cells, run, options)
     run_sweep("atari", section_tasks("atari", pairs, seed_list, run.budget, run.steps,
                                      run.runs_dir.resolve(), run.checkpoint_every, cells.device,
                                      options), launch)
 
 
-def replay_options(replay_size: int | None) -> dict[str, int]:
-    """``divrepro atari``'s --replay-size as a cell option (none when left at the default)."""
+def atari_options(replay_size: int | None, prior_target: str | None) -> dict[str, Any]:
+    """``divrepro atari``'s --replay-size and --prior-target as cell options (none when left at
+    the default, so the run directories of default runs keep their configuration)."""
+    from divrepro.algos.a2c import PRIOR_TARGETS
+
     if replay_size is not None and replay_size < 1_000:
         raise UserError(f"--replay-size must be at least 1000, got {replay_size}")
-    return {} if replay_size is None else {"replay_size": replay_size}
+    if prior_target is not None and prior_target not in PRIOR_TARGETS:
+        raise UserError(f"unknown --prior-target {prior_target!r}; choose from "
+                        f"{', '.join(PRIOR_TARGETS)}")
+    options: dict[str, Any] = {} if replay_size is None else {"replay_size": replay_size}
+    return options if prior_target is None else {**options, "prior_target": prior_target}
 
 
 def check_sweep_args(launch: SimpleNamespace, checkpoint_every: int) -> None:

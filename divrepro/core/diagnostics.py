@@ -13,10 +13,17 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import torch
 
 DIAGNOSTIC_COLUMNS = ("updates", "distance_mean", "alpha_floor_share", "alpha_cap_share",
                       "clipped_share", "grad_share")
+GRAD_EVERY = 10  # updates between two samples of the gradient share (it costs two backwards)
 _SUMS = ("updates", "distance", "floor", "cap", "clipped", "grad", "grad_n")
+
+
+def with_diagnostics(columns: tuple[str, ...]) -> tuple[str, ...]:
+    """A progress.csv's columns with the diagnostics inserted before the last (wall_time)."""
+    return (*columns[:-1], *DIAGNOSTIC_COLUMNS, columns[-1])
 
 
 class DiversityWindow:
@@ -56,3 +63,22 @@ class DiversityWindow:
 
     def load(self, state: dict[str, Any]) -> None:
         self.sums = {k: np.array(state[k], dtype=np.float64) for k in _SUMS}
+
+
+def gradient_share(td: torch.Tensor, div_term: torch.Tensor, q_all: torch.Tensor
+                   ) -> torch.Tensor:
+    """The diversity term's share of the loss gradient at the network's output, per member:
+    |d(alpha E[clip D])/dy| / (|dL/dy| + |d(alpha E[clip D])/dy|), in [0, 1], with L the
+    algorithm's own loss (DQN's TD loss, DDPG's actor loss, A2C's loss) and y the output both
+    terms see (Q-values, the actor's actions, the policy logits).
+
+    Shapes: td (E,) = L, div_term (E,) = alpha E[clip D], q_all (E, B, ...) = y -> (E,);
+    with E = 1, y may lack the member axis.
+    Measured where both terms meet, so it costs two small backward passes, not two through
+    the network. The graph is kept for the update's own backward pass.
+    """
+    g_td, = torch.autograd.grad(td.sum(), q_all, retain_graph=True)
+    g_div, = torch.autograd.grad(div_term.sum(), q_all, retain_graph=True)
+    e = td.shape[0]  # one member may see an output without a member axis (A2C's (B, A))
+    n_td, n_div = g_td.reshape(e, -1).norm(dim=1), g_div.reshape(e, -1).norm(dim=1)
+    return n_div / (n_td + n_div).clamp_min(1e-30)

@@ -175,3 +175,61 @@ def test_ddpg_seeds_trained_together_stay_independent(method):
     pd.testing.assert_frame_equal(a, b)
     assert not pd.DataFrame(with_1[1]).drop(columns="wall_time").equals(
         pd.DataFrame(with_2[1]).drop(columns="wall_time"))
+
+
+def _div_learner_and_batch(alpha: float, clip_c: float, alpha_min: float = 1e-3):
+    from dataclasses import replace
+
+    from divrepro.algos.ddpg import DDPGLearner
+
+    cfg = DDPGConfig(method="ddpg-div-dis", total_steps=10, learning_starts=0, critic_lr=0.0)
+    cfg = replace(cfg, div=replace(cfg.div, rule="fixed", alpha_init=alpha, clip_c=clip_c,
+                                   alpha_min=alpha_min))
+    learner = DDPGLearner(cfg, [0], obs_dim=3, act_dim=2, act_scale=1.0)
+    g = torch.Generator().manual_seed(0)
+    obs = torch.randn(1, 64, 3, generator=g)
+    with torch.no_grad():
+        prior = learner.pi(learner.actor, obs) + 0.3 * torch.randn(1, 64, 2, generator=g)
+    batch = {"obs": obs, "actions": prior, "rewards": torch.zeros(1, 64),
+             "next_obs": obs, "terminated": torch.zeros(1, 64)}
+    return learner, batch
+
+
+def test_div_ddpg_diagnostics_by_hand():
+    """The window of one update: D = E[(pi(s) - a')^2], nothing clipped under a large c, and
+    the gradient share at pi(s) against the hand gradient of alpha E[D]: 2 alpha (pi - a') /
+    (B A). critic_lr 0 keeps the critic the one the actor's update sees."""
+    alpha = 2.0
+    learner, batch = _div_learner_and_batch(alpha, clip_c=10.0)
+    pi = learner.pi(learner.actor, batch["obs"]).detach().requires_grad_(True)
+    g_q, = torch.autograd.grad(-learner.q(learner.critic, batch["obs"], pi).mean(), pi)
+    g_div = alpha * 2 * (pi.detach() - batch["actions"]) / (64 * 2)
+    share = float(g_div.norm() / (g_q.norm() + g_div.norm()))
+    distance = float(((pi.detach() - batch["actions"]) ** 2).mean())
+    learner.update(batch, 0)
+    w = learner.window.pop(0)
+    assert w["updates"] == 1
+    assert w["distance_mean"] == pytest.approx(distance, rel=1e-5)
+    assert w["grad_share"] == pytest.approx(share, rel=1e-4)
+    assert (w["clipped_share"], w["alpha_floor_share"], w["alpha_cap_share"]) == (0.0, 0.0, 0.0)
+
+
+def test_div_ddpg_diagnostics_see_clipping_and_alpha_at_its_floor():
+    """c below every distance: every sample clipped, so the term has no gradient (share 0);
+    alpha fixed at its floor: floor share 1."""
+    learner, batch = _div_learner_and_batch(alpha=1e-3, clip_c=1e-9, alpha_min=1e-3)
+    learner.update(batch, 0)
+    w = learner.window.pop(0)
+    assert (w["clipped_share"], w["grad_share"], w["alpha_floor_share"]) == (1.0, 0.0, 1.0)
+
+
+def test_div_ddpg_progress_carries_the_diagnostics_and_baselines_leave_them_empty():
+    for method in ("ddpg-div-dis", "ddpg-ou"):
+        cfg = DDPGConfig(method=method, total_steps=300, learning_starts=100)
+        rows = _train(cfg, "divrepro/SparseReacher-v0", [0])[0]
+        last = rows[-1]
+        if method == "ddpg-div-dis":
+            assert last["updates"] == 50  # one 50-step episode of updates per window
+            assert 0.0 < last["grad_share"] < 1.0 and math.isfinite(last["distance_mean"])
+        else:
+            assert "grad_share" not in last

@@ -32,10 +32,20 @@ def test_atari_cli_smoke_then_skip_and_bad_inputs(tmp_path):
     seed_dir = runs / "atari" / "Qbert" / "div-a2c-rea" / "seed-0"
     spec = json.loads((seed_dir / "config.json").read_text())["run"]
     assert spec["env"]["sticky_actions"] == 0.0 and spec["agent"]["n_priors"] == 5
+    assert spec["agent"]["prior_target"] == "soft"
+    progress = pd.read_csv(seed_dir / "progress.csv")
+    assert {"grad_share", "alpha_floor_share", "clipped_share"} <= set(progress.columns)
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
     assert r.returncode == 0 and "already finished" in r.stdout + r.stderr
+    argmax = [*cmd[:-1], str(tmp_path / "argmax"), "--prior-target", "argmax"]
+    r = subprocess.run(argmax, capture_output=True, text=True, timeout=600, env=env)
+    assert r.returncode == 0, r.stderr
+    spec = json.loads((tmp_path / "argmax" / "atari" / "Qbert" / "div-a2c-rea" / "seed-0"
+                       / "config.json").read_text())["run"]
+    assert spec["agent"]["prior_target"] == "argmax"
     for bad in (["--game", "Pong"], ["--method", "ppo"], ["--budget", "huge"],
-                ["--steps", "0"], ["--device", "tpu"], ["--replay-size", "5"]):
+                ["--steps", "0"], ["--device", "tpu"], ["--replay-size", "5"],
+                ["--prior-target", "hard"]):
         r = subprocess.run(CLI + ["atari", *bad, "--runs-dir", str(runs)], capture_output=True,
                            text=True, timeout=120)
         assert r.returncode == 2 and r.stderr.count("\n") == 1, (bad, r.stderr)

@@ -65,11 +65,27 @@ def test_eq7_diversity_by_hand():
     logits = torch.log(torch.tensor([[0.5, 0.5]]))
     priors = [torch.log(torch.tensor([[0.25, 0.75]])), torch.log(torch.tensor([[0.5, 0.5]]))]
     kl = 0.5 * math.log(0.5 / 0.25) + 0.5 * math.log(0.5 / 0.75)  # about 0.1438
-    div, mean_kl = a2c.eq7_diversity(logits, priors, np.array([1.0, -1.0]), clip_c=10.0)
+    div, mean_kl, share = a2c.eq7_diversity(logits, priors, np.array([1.0, -1.0]), clip_c=10.0)
     assert div.item() == pytest.approx((1.0 * kl + -1.0 * 0.0) / 2)
     assert mean_kl.item() == pytest.approx(kl / 2)
-    clipped, _ = a2c.eq7_diversity(logits, priors, np.array([1.0, 1.0]), clip_c=0.1)
+    assert share.item() == 0.0
+    clipped, _, share = a2c.eq7_diversity(logits, priors, np.array([1.0, 1.0]), clip_c=0.1)
     assert clipped.item() == pytest.approx(0.1 / 2)
+    assert share.item() == 0.5  # the first prior's KL (0.144) is above c, the second's (0) not
+
+
+def test_eq7_with_the_argmax_target_by_hand():
+    """target "argmax": each prior becomes a one-hot of its greedy action, D = -log pi(a'|s).
+    pi = (0.2, 0.8); prior 1 prefers action 0, prior 2 action 1."""
+    logits = torch.log(torch.tensor([[0.2, 0.8]]))
+    priors = [torch.log(torch.tensor([[0.9, 0.1]])), torch.log(torch.tensor([[0.3, 0.7]]))]
+    div, mean_kl, _ = a2c.eq7_diversity(logits, priors, np.array([1.0, 1.0]), clip_c=10.0,
+                                        target="argmax")
+    d = [-math.log(0.2), -math.log(0.8)]
+    assert mean_kl.item() == pytest.approx(sum(d) / 2)
+    assert div.item() == pytest.approx(sum(d) / 2)
+    with pytest.raises(ValueError, match="prior target"):
+        a2c.A2CConfig(method="div-a2c-pro", prior_target="hard")
 
 
 def test_nstep_returns_by_hand():
@@ -167,15 +183,40 @@ def test_div_a2c_weights_priors_by_eq9_and_moves_alpha_by_eq8(monkeypatch, metho
     seen = []
     real = a2c.eq7_diversity
 
-    def spy(logits, prior_logits, prior_alpha, clip_c):
+    def spy(logits, prior_logits, prior_alpha, clip_c, target):
         seen.append(np.asarray(prior_alpha).tolist())
-        return real(logits, prior_logits, prior_alpha, clip_c)
+        return real(logits, prior_logits, prior_alpha, clip_c, target)
 
     monkeypatch.setattr(a2c, "eq7_diversity", spy)
     for _ in range(3):
         trainer.update(trainer.rollout())
     assert seen == [weights] * 3
     assert trainer.alpha == pytest.approx(cfg.div.alpha_init * factor ** 3, rel=1e-12)
+    # the diagnostics saw the three updates (windows close at each logged episode); the
+    # gradient share is sampled on the first (GRAD_EVERY), where the priors are copies of pi,
+    # so the KL's gradient is (about) 0
+    windows = [r for r in trainer.rows[0] if r["updates"]] + [trainer.window.pop(0)]
+    assert sum(w["updates"] for w in windows) == 3
+    assert all(w["distance_mean"] > -1e-6 for w in windows if w["updates"])
+    shares = [w["grad_share"] for w in windows if w["grad_share"] is not None]
+    assert len(shares) == 1 and 0 <= shares[0] < 1e-3
+
+
+def test_div_a2c_with_tied_priors_has_no_proactive_term_and_its_diagnostics_say_so():
+    """Eq. 9's tie rule: every prior with the same P gives a proactive weight of 0, so the
+    term has no gradient (share 0), as on a game where no prior has scored yet."""
+    cfg = a2c.A2CConfig(method="div-a2c-pro", total_steps=10**6, num_envs=4, prior_every=10**6)
+    trainer = a2c.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
+    g = torch.Generator().manual_seed(0)
+    for _ in range(2):
+        trainer._freeze_prior()  # both with P = 0: no episode has ended yet
+        with torch.no_grad():  # moved off pi, so the KL is not 0
+            for p in trainer.priors[-1][0].parameters():
+                p.add_(0.05 * torch.randn(p.shape, generator=g))
+    assert [perf for _, perf in trainer.priors] == [0.0, 0.0]
+    trainer.update(trainer.rollout())
+    w = trainer.window.pop(0)
+    assert w["updates"] == 1 and w["grad_share"] == 0.0 and w["distance_mean"] > 1e-4
 
 
 def test_dqn_learns_cartpole_through_the_atari_code_path():
