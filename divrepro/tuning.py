@@ -28,9 +28,14 @@ from divrepro.sections.base import Section
 
 TUNING_SEED_START = 1000
 
-# --grid name: (config field, "div." for a DiversityConfig field; the value's type)
+# --grid name: (config field, "div." for a DiversityConfig field; the value's type). A knob
+# applies to the methods whose config has its field (DQN's lr and epsilon, DDPG's noises).
 KNOBS: dict[str, tuple[str, type]] = {
     "lr": ("lr", float),
+    "actor_lr": ("actor_lr", float),
+    "critic_lr": ("critic_lr", float),
+    "ou_sigma": ("ou_sigma", float),
+    "param_delta": ("param_delta", float),
     "eps_start": ("eps_start", float),
     "eps_final": ("eps_final", float),
     "eps_fraction": ("exploration_fraction", float),
@@ -82,6 +87,10 @@ def setting_name(point: Point) -> str:
 def apply_point(cfg: Any, point: Point) -> Any:
     """``cfg`` with the point's knobs set (a new frozen config; validated by its own checks)."""
     top = {KNOBS[k][0]: v for k, v in point.items() if not KNOBS[k][0].startswith("div.")}
+    fields = {f.name for f in dataclasses.fields(cfg)}
+    foreign = [k for k in point if KNOBS[k][0] in top and KNOBS[k][0] not in fields]
+    if foreign:
+        raise UserError(f"{cfg.method} has no {', '.join(foreign)} to tune")
     div = {KNOBS[k][0][4:]: v for k, v in point.items() if KNOBS[k][0].startswith("div.")}
     if div:
         if cfg.diversity is None:

@@ -19,8 +19,9 @@ import torch
 from divrepro.core import rng
 from divrepro.core.config import DiversityConfig, MethodConfig
 from divrepro.core.diagnostics import GRAD_EVERY, DiversityWindow, gradient_share
+from divrepro.core.members import MemberSchedules
 from divrepro.core.nets import EnsembleMLP, seed_generators
-from divrepro.core.optim import LeanAdam
+from divrepro.core.optim import SIMD_BLOCK, LeanAdam
 from divrepro.diversity import (
     action_mse,
     clip_distance,
@@ -58,12 +59,14 @@ class DDPGConfig(MethodConfig):
 
 
 
-def ou_step(x: np.ndarray, theta: float, sigma: float, dt: float, normal: np.ndarray) -> np.ndarray:
+def ou_step(x: np.ndarray, theta: float, sigma: float | np.ndarray, dt: float,
+            normal: np.ndarray) -> np.ndarray:
     """One Ornstein-Uhlenbeck step towards 0: x + theta (0 - x) dt + sigma sqrt(dt) N(0, 1)."""
     return x - theta * x * dt + sigma * math.sqrt(dt) * normal
 
 
-def adapt_param_sigma(sigma: np.ndarray, distance: np.ndarray, delta: float) -> np.ndarray:
+def adapt_param_sigma(sigma: np.ndarray, distance: np.ndarray, delta: float | np.ndarray
+                      ) -> np.ndarray:
     """Adaptive parameter noise (Plappert et al. 2018): x1.01 if d <= delta, else /1.01."""
     return np.where(np.asarray(distance) <= delta, sigma * 1.01, sigma / 1.01)
 
@@ -84,11 +87,21 @@ def actor_loss(q_pi: torch.Tensor) -> torch.Tensor:
 
 
 class DDPGLearner:
-    """Actor, critic, their targets, optimisers, and per-seed alpha / parameter-noise sigma."""
+    """Actor, critic, their targets, optimisers, and per-seed alpha / parameter-noise sigma.
+
+    ``members`` (one config per member, default ``cfg`` for all) may differ in the fields of
+    core/members.py: the diversity settings, OU sigma and parameter noise's target distance.
+    """
 
     def __init__(self, cfg: DDPGConfig, seeds: list[int], obs_dim: int, act_dim: int,
-                 act_scale: float, device: torch.device | str = "cpu") -> None:
+                 act_scale: float, device: torch.device | str = "cpu",
+                 members: list[DDPGConfig] | None = None) -> None:
         self.cfg, self.n, self.act_scale = cfg, len(seeds), act_scale
+        self.members = members or [cfg] * self.n
+        if len(self.members) != self.n:
+            raise ValueError(f"{len(self.members)} member configs for {self.n} members")
+        self.schedules = MemberSchedules.of(self.members)
+        self.param_delta = np.array([m.param_delta for m in self.members])
         self.device = torch.device(device)
         ln = cfg.method == "ddpg-param"
         a_sizes, c_sizes = [obs_dim, *cfg.hidden, act_dim], [obs_dim + act_dim, *cfg.hidden, 1]
@@ -105,9 +118,15 @@ class DDPGLearner:
         for net in (self.actor, self.actor_target, self.perturbed, self.critic,
                     self.critic_target):
             net.to(self.device)  # initialised on the CPU, so every device gets the same weights
-        self.actor_opt = LeanAdam(list(self.actor.parameters()), lr=cfg.actor_lr)
-        self.critic_opt = LeanAdam(list(self.critic.parameters()), lr=cfg.critic_lr)
-        self.alpha = cfg.initial_alpha(self.n)
+        # every member's elements take the fused kernel's vector body (optim.py), so a member
+        # updates as it would alone, whatever its batch mates
+        self.actor_opt = LeanAdam(list(self.actor.parameters()), lr=cfg.actor_lr,
+                                  min_block=SIMD_BLOCK)
+        self.critic_opt = LeanAdam(list(self.critic.parameters()), lr=cfg.critic_lr,
+                                   min_block=SIMD_BLOCK)
+        self.alpha = self.schedules.initial_alpha()
+        self.clip_c = torch.tensor(self.schedules.clip_c, dtype=torch.float32,
+                                   device=self.device).unsqueeze(1)  # (E, 1)
         self.param_sigma = np.full(self.n, cfg.param_sigma_init)
         self.last_distance = np.full(self.n, np.nan)
         self.window = DiversityWindow(self.n)  # the diversity term's evidence (diagnostics.py)
@@ -155,19 +174,19 @@ class DDPGLearner:
         if cfg.diversity is not None:
             distance = action_mse(pi, batch["actions"])  # prior actions a' from the replay
             alpha = torch.from_numpy(self.alpha.astype(np.float32)).to(self.device)
-            clipped = clip_distance(distance, cfg.div.clip_c)
+            clipped = clip_distance(distance, self.clip_c)
             share = None
             if self.updates % GRAD_EVERY == 0:  # at pi(s), where Q and the MSE meet
                 share = gradient_share(loss_a, alpha * clipped.mean(dim=-1), pi).cpu().numpy()
             loss_a = diversity_loss(loss_a, clipped, alpha)
             mean_distance = distance.detach().mean(dim=-1).cpu().numpy().astype(np.float64)
             self.last_distance = mean_distance
-            div = cfg.div
-            self.window.add(mean_distance, self.alpha <= div.alpha_min,
-                            self.alpha >= div.alpha_max,
-                            (distance.detach() > div.clip_c).float().mean(-1).cpu().numpy(),
+            sch = self.schedules
+            self.window.add(mean_distance, self.alpha <= sch.alpha_min,
+                            self.alpha >= sch.alpha_max,
+                            (distance.detach() > self.clip_c).float().mean(-1).cpu().numpy(),
                             share)
-            self.alpha = cfg.next_alpha(self.alpha, mean_distance, step)
+            self.alpha = sch.next_alpha(self.alpha, mean_distance, step)
         self.updates += 1
         self.actor_opt.zero_grad()
         loss_a.sum().backward()
@@ -179,10 +198,15 @@ class DDPGLearner:
         d = action_rms_distance(self.pi(self.perturbed, obs), self.pi(self.actor, obs))
         self.last_distance = d.cpu().numpy().astype(np.float64)
         self.param_sigma = adapt_param_sigma(self.param_sigma, self.last_distance,
-                                             self.cfg.param_delta)
+                                             self.param_delta)
 
     @torch.no_grad()
     def _soft_update(self) -> None:
         tau = self.cfg.tau
+        # theta' <- (1 - tau) theta' + tau theta as two products and a sum, each rounded once:
+        # lerp's vector body and scalar tail round differently, so with lerp a member's
+        # update would depend on where its weights sit in the stacked tensor
         for net, tgt in ((self.actor, self.actor_target), (self.critic, self.critic_target)):
-            torch._foreach_lerp_(list(tgt.parameters()), list(net.parameters()), tau)
+            targets = list(tgt.parameters())
+            torch._foreach_mul_(targets, 1.0 - tau)
+            torch._foreach_add_(targets, torch._foreach_mul(list(net.parameters()), tau))

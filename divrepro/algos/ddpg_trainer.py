@@ -25,7 +25,9 @@ class DDPGTrainer(Trainer):
     _NETS = ("actor", "actor_target", "perturbed", "critic", "critic_target")
 
     def __init__(self, cfg: DDPGConfig, make_env: Callable[[], gym.Env], seeds: list[int],
-                 device: torch.device | str = "cpu") -> None:
+                 device: torch.device | str = "cpu",
+                 members: list[DDPGConfig] | None = None) -> None:
+        """``members``: one config per seed when they differ (a tuning grid, core/members.py)."""
         super().__init__(seeds, cfg.total_steps)
         self.cfg = cfg
         self.envs = [make_env() for _ in seeds]
@@ -33,7 +35,8 @@ class DDPGTrainer(Trainer):
         obs_dim, act_dim = self.envs[0].observation_space.shape[0], space.shape[0]
         n = len(seeds)
         self.learner = DDPGLearner(cfg, seeds, obs_dim, act_dim, float(np.max(space.high)),
-                                   device)
+                                   device, members)
+        self.ou_sigma = np.array([m.ou_sigma for m in self.learner.members])[:, None]  # (E, 1)
         self.replay = EnsembleReplay(n, min(cfg.buffer_size, cfg.total_steps), obs_dim,
                                      action_dim=act_dim)
         self.streams = {"replay": rng.SeedStreams(seeds, rng.REPLAY, (cfg.batch_size,)),
@@ -58,7 +61,7 @@ class DDPGTrainer(Trainer):
         cfg, learner, space, step = self.cfg, self.learner, self.space, self.step
         actions = learner.act(self.obs, perturbed=self.param)
         if cfg.method == "ddpg-ou":
-            self.ou = ou_step(self.ou, cfg.ou_theta, cfg.ou_sigma, cfg.ou_dt,
+            self.ou = ou_step(self.ou, cfg.ou_theta, self.ou_sigma, cfg.ou_dt,
                               self.streams["ou"].next())
             actions = actions + self.ou
         actions = np.clip(actions, space.low, space.high).astype(np.float32)

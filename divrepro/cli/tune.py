@@ -3,14 +3,20 @@
 from __future__ import annotations
 
 from types import SimpleNamespace
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 from rich.console import Console
 from rich.table import Table
 
-from divrepro.cli.common import check_checkpoint_every, console, gridworld_selection, make_progress
-from divrepro.cli.options import GRID_CELLS, run_options
+from divrepro.cli.common import (
+    check_checkpoint_every,
+    console,
+    gridworld_selection,
+    make_progress,
+    named_selection,
+)
+from divrepro.cli.options import GRID_CELLS, MUJOCO_METHODS, MUJOCO_TASKS, named_cells, run_options
 from divrepro.core.errors import UserError
 
 tune_app = typer.Typer(help="Tune a method's settings on tuning seeds (1000 and up).",
@@ -18,46 +24,81 @@ tune_app = typer.Typer(help="Tune a method's settings on tuning seeds (1000 and 
 
 Grid = Annotated[list[str] | None, typer.Option(
     help="knob=v1,v2,...; repeatable, the grid is their product. Knobs: lr, eps_start, "
-         "eps_final, eps_fraction, sigma0, rule (distance, linear, fixed), alpha0, alpha_min, "
-         "alpha_max, delta, c, decay_fraction.")]
+         "eps_final, eps_fraction, sigma0 (DQN family); actor_lr, critic_lr, ou_sigma, "
+         "param_delta (DDPG family); rule (distance, linear, fixed), alpha0, alpha_min, "
+         "alpha_max, delta, c, decay_fraction (the diversity term).")]
+RUNS_HELP = "Where run directories go (under tune/)."
 
 
-@tune_app.command("gridworld")
-@run_options(3, 10_000, runs_help="Where run directories go (under tune/).")
-@GRID_CELLS
-def tune_gridworld(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = None) -> None:
-    """Train every setting of the grid x the tuning seeds of each cell; write sensitivity
-    tables and figures (runs under <runs-dir>/tune/gridworld/<cell>/<method>/<setting>/)."""
-    from divrepro.report.sensitivity import (
-        choose_setting,
-        sensitivity_frame,
-        tuned_members,
-        write_sensitivity,
-    )
-    from divrepro.sections.gridworld import SECTION
-    from divrepro.tuning import KNOBS, TUNING_SEED_START, grid_points, parse_grid, tune_cell
+def _tuning_selection(run: SimpleNamespace) -> SimpleNamespace:
+    """``run`` with the tuning seeds (``--seeds N``: 1000 .. 1000 + N - 1) and the tune/ dir."""
+    from divrepro.tuning import TUNING_SEED_START
 
     check_checkpoint_every(run.checkpoint_every)
-    knobs = parse_grid(grid or [])
     seed = run.seed
     if run.seed is None:
         n = 3 if run.seeds is None else run.seeds
         if n < 1:
             raise UserError(f"--seeds must be at least 1, got {n}")
         seed = list(range(TUNING_SEED_START, TUNING_SEED_START + n))
-    selection = SimpleNamespace(**{**vars(run), "seeds": None, "seed": seed,
-                                   "runs_dir": run.runs_dir / "tune"})
-    names, methods, seeds, options = gridworld_selection(cells, selection)
+    return SimpleNamespace(**{**vars(run), "seeds": None, "seed": seed,
+                              "runs_dir": run.runs_dir / "tune"})
+
+
+@tune_app.command("gridworld")
+@run_options(3, 10_000, runs_help=RUNS_HELP)
+@GRID_CELLS
+def tune_gridworld(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = None) -> None:
+    """Train every setting of the grid x the tuning seeds of each cell; write sensitivity
+    tables and figures (runs under <runs-dir>/tune/gridworld/<cell>/<method>/<setting>/)."""
+    from divrepro.sections.gridworld import SECTION
+    from divrepro.tuning import parse_grid
+
+    knobs = parse_grid(grid or [])
+    names, methods, seeds, options = gridworld_selection(cells, _tuning_selection(run))
+    _tune(SECTION, names, methods, seeds, run, knobs, options, "last-10 success")
+
+
+@tune_app.command("mujoco")
+@run_options(3, 10_000, runs_help=RUNS_HELP)
+@named_cells("--task", MUJOCO_TASKS, MUJOCO_METHODS, device="cpu")
+def tune_mujoco(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = None) -> None:
+    """The DDPG family's grid x tuning seeds per task (members differing only in the
+    diversity settings, OU sigma or param_delta train as one ensemble); sensitivity tables and
+    figures under <runs-dir>/tune/mujoco/<task>/<method>/."""
+    from divrepro.sections.mujoco import SECTION
+    from divrepro.tuning import parse_grid
+
+    knobs = parse_grid(grid or [])
+    pairs, seeds = named_selection("mujoco", "--task", cells, _tuning_selection(run))
+    names = list(dict.fromkeys(c for c, _ in pairs))
+    methods = list(dict.fromkeys(m for _, m in pairs))
+    _tune(SECTION, names, methods, seeds, run, knobs, {},
+          "last-10 success (last-10 return on a dense task)")
+
+
+def _tune(section: Any, names: list[str], methods: list[str], seeds: list[int],
+          run: SimpleNamespace, knobs: dict[str, list[Any]], options: dict[str, Any],
+          score: str) -> None:
+    """Train and summarise every (cell, method) grid of a ``divrepro tune`` command."""
+    from divrepro.report.sensitivity import (
+        choose_setting,
+        sensitivity_frame,
+        tuned_members,
+        write_sensitivity,
+    )
+    from divrepro.tuning import KNOBS, grid_points, tune_cell
+
     n_points = len(grid_points(knobs))
-    table = Table(title=f"Tuning: mean last-10 success over seeds {seeds[0]}-{seeds[-1]}")
+    table = Table(title=f"Tuning: mean {score} over seeds {seeds[0]}-{seeds[-1]}")
     for col in ("cell", "method", *knobs, "seeds", "score", "active share"):
         table.add_column(col)
     with make_progress() as progress:
         for cell in names:
             for method in methods:
-                total = SECTION.resolve_steps(run.budget, cell, run.steps) * n_points * len(seeds)
+                total = section.resolve_steps(run.budget, cell, run.steps) * n_points * len(seeds)
                 bar = progress.add_task(f"tune {cell} {method}", total=total)
-                members = tune_cell(SECTION, run.runs_dir, cell, method, knobs, seeds,
+                members = tune_cell(section, run.runs_dir, cell, method, knobs, seeds,
                                     run.budget, run.steps, checkpoint_every=run.checkpoint_every,
                                     on_steps=lambda k, bar=bar: progress.advance(bar, k),
                                     log=lambda m: progress.console.print(f"divrepro: {m}"),
@@ -67,7 +108,7 @@ def tune_gridworld(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = No
                 df = sensitivity_frame(tuned_members(out))
                 all_knobs = [k for k in df.columns if k in KNOBS]
                 write_sensitivity(df, all_knobs, out, f"{cell} {method}")
-                chosen, active = choose_setting(df, SECTION.config(
+                chosen, active = choose_setting(df, section.config(
                     cell, method, 1, **options).diversity is not None)
                 progress.console.print(f"{cell} {method}: the protocol's choice so far is "
                                        f"{chosen}{'' if active else ' (inactive)'}")
@@ -76,7 +117,7 @@ def tune_gridworld(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = No
                                   str(row["seeds"]), _fmt(row["score_mean"]),
                                   _fmt(row["active_share"]))
     Console().print(table)
-    console.print(f"sensitivity tables: {run.runs_dir / 'tune' / 'gridworld'}/<cell>/<method>/")
+    console.print(f"sensitivity tables: {run.runs_dir / 'tune' / section.name}/<cell>/<method>/")
 
 
 def _fmt(x: object) -> str:

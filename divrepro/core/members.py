@@ -1,9 +1,10 @@
 """Ensemble members with settings of their own: a hyperparameter grid trained as one ensemble.
 
-The E members of one DQN ensemble share the network shape, the replay's shape, the optimiser's
-learning rate and every loop constant. Each member may set on its own the fields in
-:data:`MEMBER_FIELDS`: the epsilon schedule, Noisy-DQN's sigma_0 and every
-:class:`DiversityConfig` field (rule, alpha_0, bounds, delta, c). Every per-member quantity
+The E members of one DQN or DDPG ensemble share the network shape, the replay's shape, the
+optimisers' learning rates and every loop constant. Each member may set on its own the fields
+in :data:`MEMBER_FIELDS`: every :class:`DiversityConfig` field (rule, alpha_0, bounds, delta,
+c); for DQN the epsilon schedule and Noisy-DQN's sigma_0; for DDPG the OU noise's sigma and
+parameter noise's target distance. Every per-member quantity
 is computed elementwise, so a member trains exactly as it would alone
 (tests/core/test_members.py).
 
@@ -22,7 +23,8 @@ import numpy as np
 
 from divrepro.diversity import scheduled_alpha
 
-MEMBER_FIELDS = ("eps_start", "eps_final", "exploration_fraction", "noisy_sigma0", "div")
+MEMBER_FIELDS = ("eps_start", "eps_final", "exploration_fraction", "noisy_sigma0", "div",
+                 "ou_sigma", "param_delta")  # the last two: DDPG's (algos/ddpg.py)
 
 
 def ensemble_key(cfg: Any) -> tuple[tuple[str, str], ...]:
@@ -70,8 +72,11 @@ class MemberSchedules:
             alpha_min=col(lambda c: c.div.alpha_min), alpha_max=col(lambda c: c.div.alpha_max),
             delta=col(lambda c: c.div.delta), clip_c=col(lambda c: c.div.clip_c),
             decay_steps=col(lambda c: int(c.div.decay_fraction * c.total_steps), np.int64),
-            eps_start=col(lambda c: c.eps_start), eps_final=col(lambda c: c.eps_final),
-            eps_steps=col(lambda c: int(c.exploration_fraction * c.total_steps), np.int64))
+            # DDPG has no epsilon: its members get a constant 0 that nothing reads
+            eps_start=col(lambda c: getattr(c, "eps_start", 0.0)),
+            eps_final=col(lambda c: getattr(c, "eps_final", 0.0)),
+            eps_steps=col(lambda c: int(getattr(c, "exploration_fraction", 0.0)
+                                        * c.total_steps), np.int64))
 
     def initial_alpha(self) -> np.ndarray:
         """alpha_0 of each member (0 for a method without the diversity term): (E,)."""

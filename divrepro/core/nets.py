@@ -29,6 +29,13 @@ class EnsembleLinear(nn.Module):
         return 0
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if x.shape[0] == 1 and self.weight.shape[-1] == 1 and x.shape[1] > 1:
+            # A lone member's width-1 layer (DDPG's Q head) on a batch: torch gives it a
+            # matrix-vector kernel that rounds otherwise than the batched one of every
+            # ensemble, so it goes through a two-member batch whose second copy is dropped:
+            # a lone seed then trains exactly as its row of an ensemble.
+            two = (t.expand(2, -1, -1) for t in (self.bias, x, self.weight))
+            return torch.baddbmm(*two)[:1]
         return torch.baddbmm(self.bias, x, self.weight)
 
 

@@ -55,8 +55,11 @@ class Mujoco(Section):
         return {"id": TASKS[cell], "task": cell}
 
     def make_trainer(self, cell: str, cfg: DDPGConfig, seeds: list[int],
-                     device: torch.device, **options: Any) -> DDPGTrainer:
-        return DDPGTrainer(cfg, lambda: gym.make(TASKS[cell]), seeds, device=device)
+                     device: torch.device, members: list[DDPGConfig] | None = None,
+                     **options: Any) -> DDPGTrainer:
+        """``members``: one config per seed when they differ (a tuning grid, core/members.py)."""
+        return DDPGTrainer(cfg, lambda: gym.make(TASKS[cell]), seeds, device=device,
+                           members=members)
 
 
 SECTION = Mujoco()

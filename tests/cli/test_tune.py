@@ -49,3 +49,23 @@ def test_tune_refuses_evaluation_seeds_and_bad_knobs(tmp_path):
     assert r.returncode == 2 and "no diversity term" in r.stderr
     r = divrepro(*base, "--method", "dqn", "--grid", "speed=3")
     assert r.returncode == 2 and "unknown --grid knob" in r.stderr
+
+
+def test_tune_mujoco_batches_div_ddpg_settings_and_refuses_foreign_knobs(tmp_path):
+    args = ["tune", "mujoco", "--task", "SparseReacher", "--method", "ddpg-div-dis",
+            "--grid", "delta=0.05,1.0", "--grid", "c=0.5", "--seeds", "1", "--steps", "300",
+            "--runs-dir", str(tmp_path)]
+    r = divrepro(*args)
+    assert r.returncode == 0, r.stderr
+    method_dir = tmp_path / "tune" / "mujoco" / "SparseReacher" / "ddpg-div-dis"
+    members = sorted(method_dir.glob("*/seed-*/result.json"))
+    assert [p.parent.parent.name for p in members] == ["delta=0.05,c=0.5", "delta=1,c=0.5"]
+    history = [(p.parent / "history.log").read_text() for p in members]
+    pids = {line.split("pid=")[1].split()[0] for h in history for line in h.splitlines()}
+    assert len(pids) == 1  # the two settings trained as one ensemble, in one process
+    progress = pd.read_csv(members[1].parent / "progress.csv")
+    assert progress["grad_share"].notna().any()
+    table = pd.read_csv(method_dir / "sensitivity.csv")
+    assert table["seeds"].tolist() == [1, 1] and table["active_share"].notna().all()
+    r = divrepro(*args[:5], "ddpg-ou", "--grid", "lr=1e-3", *args[10:])
+    assert r.returncode == 2 and "ddpg-ou has no lr to tune" in r.stderr

@@ -86,3 +86,43 @@ def test_members_must_share_the_rest():
         check_members([BASE, dataclasses.replace(BASE, lr=1e-3)])
     with pytest.raises(ValueError, match="method"):
         check_members([BASE, dataclasses.replace(BASE, method="div-dqn-linear")])
+
+
+@pytest.mark.parametrize("method", ["ddpg-div-dis", "ddpg-ou", "ddpg-param"])
+def test_ddpg_members_with_their_own_settings_equal_their_solo_runs(method):
+    """Div-DDPG members differ in delta, c, alpha_0 and the rule; OU members in sigma;
+    parameter-noise members in the target distance: each equals its run alone."""
+    import gymnasium as gym
+
+    import divrepro.envs  # noqa: F401  (registers SparseReacher)
+    from divrepro.algos.ddpg import DDPGConfig
+    from divrepro.algos.ddpg_trainer import DDPGTrainer
+
+    base = DDPGConfig(method=method, total_steps=400, learning_starts=100)
+    other = {"ddpg-div-dis": {"div": DiversityConfig(delta=0.5, clip_c=0.05, alpha_init=3.0,
+                                                     alpha_max=100.0)},
+             "ddpg-ou": {"ou_sigma": 0.6}, "ddpg-param": {"param_delta": 10.0}}[method]
+    cfgs = [base, dataclasses.replace(base, **other)]
+    if method == "ddpg-div-dis":
+        cfgs.append(dataclasses.replace(base, div=DiversityConfig(rule="fixed", alpha_init=0.3,
+                                                                  clip_c=1.0)))
+    seeds = [1000, 1000, 1001][: len(cfgs)]
+
+    def train(members, member_seeds):
+        t = DDPGTrainer(members[0], lambda: gym.make("divrepro/SparseReacher-v0"),
+                        member_seeds, members=members)
+        t.run()
+        t.close()
+        return t
+
+    grid = train(cfgs, seeds)
+    for k, (cfg, seed) in enumerate(zip(cfgs, seeds)):
+        solo = train([cfg], [seed])
+        pd.testing.assert_frame_equal(pd.DataFrame(grid.rows[k]).drop(columns="wall_time"),
+                                      pd.DataFrame(solo.rows[0]).drop(columns="wall_time"))
+        for p_grid, p_solo in zip(grid.learner.actor.parameters(),
+                                  solo.learner.actor.parameters()):
+            assert torch.equal(p_grid[k : k + 1], p_solo)
+    # the settings really differed: same seed, other runs
+    assert not torch.equal(next(grid.learner.actor.parameters())[0],
+                           next(grid.learner.actor.parameters())[1])
