@@ -29,6 +29,7 @@ from divrepro.core import rng
 from divrepro.core.config import DiversityConfig, MethodConfig
 from divrepro.core.diagnostics import GRAD_EVERY, DiversityWindow, gradient_share, with_diagnostics
 from divrepro.core.noisy import reset_noise
+from divrepro.core.precision import autocast, check_precision
 from divrepro.core.trainer import Trainer
 from divrepro.diversity import (
     argmax_target_kl,
@@ -73,9 +74,11 @@ class A2CConfig(MethodConfig):
     # Eq. (7)'s pi': "soft", the prior's softmax policy, as the paper writes the KL; "argmax",
     # a one-hot of its greedy action (diversity.argmax_target_kl), as the authors' code does
     prior_target: str = "soft"
+    precision: str = "fp32"  # "bf16": the policy's forward passes under autocast (precision.py)
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        check_precision(self.precision)
         if self.prior_target not in PRIOR_TARGETS:
             raise ValueError(f"unknown prior target {self.prior_target!r}; choose from "
                              f"{', '.join(PRIOR_TARGETS)}")
@@ -172,7 +175,9 @@ class A2CTrainer(Trainer):
         logits_t, values_t = [], []
         for t in range(cfg.n_steps):
             obs[t] = self.obs
-            logits, values = self.model(self._t(self.obs))
+            with autocast(self.device, cfg.precision):
+                logits, values = self.model(self._t(self.obs))
+            logits, values = logits.float(), values.float()
             logits_t.append(logits)
             values_t.append(values)
             with torch.no_grad():
@@ -207,15 +212,17 @@ class A2CTrainer(Trainer):
             self.icm_opt.step()
             r_int = r_int.cpu().numpy().reshape(T, n) * (1.0 - ro["firsts"])
             rewards = rewards + r_int
-        with torch.no_grad():
+        amp = autocast(self.device, cfg.precision)
+        with torch.no_grad(), amp:
             _, last_v = self.model(self._t(ro["obs"][-1]))
+        last_v = last_v.float()
         returns = nstep_returns(rewards, ro["dones"], last_v.cpu().numpy(), cfg.gamma)
         logits, values = ro["logits"], ro["values"]  # pi(s_t), V(s_t) of the rollout, (T n, .)
         loss = a2c_loss(logits, values, actions, self._t(returns.reshape(-1)), cfg.ent_coef,
                         cfg.vf_coef)
         if cfg.diversity is not None and self.priors:
-            with torch.no_grad():
-                prior_logits = [p(obs)[0] for p, _ in self.priors]
+            with torch.no_grad(), amp:
+                prior_logits = [p(obs)[0].float() for p, _ in self.priors]
             perf = np.array([perf for _, perf in self.priors])
             prior_alpha = performance_based_alpha(perf, cfg.prior_mode)  # Eq. (9)
             div, mean_kl, clipped = eq7_diversity(logits, prior_logits, prior_alpha,

@@ -10,6 +10,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from divrepro.core.noisy import NoisyLinear
+from divrepro.core.precision import float32_head
 
 
 def linear(noisy: bool, factorised: bool, n_in: int, n_out: int) -> nn.Module:
@@ -65,7 +66,7 @@ class QNetwork(nn.Module):
         self.out = linear(noisy, True, hidden, n_actions)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return self.out(F.relu(self.fc(self.torso(obs))))
+        return float32_head(self.out, F.relu(self.fc(self.torso(obs))))
 
 
 class ActorCritic(nn.Module):
@@ -81,4 +82,4 @@ class ActorCritic(nn.Module):
 
     def forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         h = F.relu(self.fc(self.torso(obs)))
-        return self.pi(h), self.v(h).squeeze(-1)
+        return float32_head(self.pi, h), float32_head(self.v, h).squeeze(-1)

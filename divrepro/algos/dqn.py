@@ -30,6 +30,7 @@ from divrepro.core.config import DiversityConfig, MethodConfig
 from divrepro.core.diagnostics import GRAD_EVERY, DiversityWindow, gradient_share
 from divrepro.core.members import MemberSchedules
 from divrepro.core.optim import SIMD_BLOCK, LeanAdam
+from divrepro.core.precision import autocast, check_precision
 from divrepro.diversity import clip_distance, diversity_loss, softmax_policy_kl
 
 METHODS = ("dqn", "noisy-dqn", "curiosity-dqn", "div-dqn", "div-dqn-dis", "div-dqn-linear")
@@ -68,10 +69,12 @@ class DQNConfig(MethodConfig):
     double_q: bool = False
     clip_rewards: bool = False
     life_loss_terminal: bool = False
+    precision: str = "fp32"  # "bf16": the update's forward passes under autocast (precision.py)
     div: DiversityConfig = field(default_factory=DiversityConfig)
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        check_precision(self.precision)
         if self.loss not in LOSSES:
             raise ValueError(f"unknown loss {self.loss!r}; choose from {', '.join(LOSSES)}")
 
@@ -204,11 +207,14 @@ class DQNLearner:
         rewards = batch["rewards"]
         if self.icm is not None:
             rewards = rewards + self.intrinsic_reward(batch)
+        amp = autocast(self.device, cfg.precision)
+        with torch.no_grad(), amp:
+            next_online = self.online(batch["next_obs"]).float() if cfg.double_q else None
+            q_next = self.target(batch["next_obs"]).float()
         with torch.no_grad():
-            next_online = self.online(batch["next_obs"]) if cfg.double_q else None
-            y = td_target(rewards, batch["terminated"], self.target(batch["next_obs"]),
-                          cfg.gamma, next_online)
-        q_all = self.online(batch["obs"])
+            y = td_target(rewards, batch["terminated"], q_next, cfg.gamma, next_online)
+        with amp:
+            q_all = self.online(batch["obs"]).float()  # the losses in float32
         q_sa = q_all.gather(2, batch["actions"].unsqueeze(2)).squeeze(2)
         loss = td_loss(q_sa, y, cfg.loss)
         if cfg.diversity is not None:

@@ -23,14 +23,16 @@ from divrepro.sections.atari import DQN_FAMILY, SECTION
 GAME = "Freeway"
 
 
-def time_divrepro(method: str, steps: int, warmup: int, device: str, threads: int) -> BenchRow:
+def time_divrepro(method: str, steps: int, warmup: int, device: str, threads: int,
+                  precision: str = "fp32") -> BenchRow:
     torch.set_num_threads(threads)
     trainer: Any
     if method in DQN_FAMILY:
         cfg = dataclasses.replace(SECTION.config(GAME, method, warmup + steps),
-                                  learning_starts=warmup, buffer_size=warmup + steps)
+                                  learning_starts=warmup, buffer_size=warmup + steps,
+                                  precision=precision)
     else:
-        cfg = a2c.A2CConfig(method=method, total_steps=warmup + steps)
+        cfg = a2c.A2CConfig(method=method, total_steps=warmup + steps, precision=precision)
     trainer = SECTION.make_trainer(GAME, cfg, [0], torch.device(device))
     trainer.run(until=warmup)
     if device != "cpu":
@@ -42,7 +44,7 @@ def time_divrepro(method: str, steps: int, warmup: int, device: str, threads: in
     rate = (trainer.step - done) / (time.perf_counter() - start)
     trainer.close()
     ref = "stable-baselines3 DQN" if method in DQN_FAMILY else "stable-baselines3 A2C"
-    return BenchRow(f"divrepro {method}", 1, rate, threads, ref)
+    return BenchRow(f"divrepro {method}", 1, rate, threads, ref, precision)
 
 
 def time_sb3(algo: str, steps: int, warmup: int, threads: int) -> BenchRow | None:
@@ -72,7 +74,8 @@ def time_sb3(algo: str, steps: int, warmup: int, threads: int) -> BenchRow | Non
 
 
 def run_atari_bench(methods: list[str], steps: int, warmup: int, with_sb3: bool,
-                    device: str = "cpu", threads: int = 1
+                    device: str = "cpu", threads: int = 1,
+                    precisions: tuple[str, ...] | list[str] = ("fp32",)
                     ) -> tuple[list[BenchRow], dict[str, str]]:
     rows: list[BenchRow] = []
     for family, members in (("dqn", DQN_FAMILY), ("a2c", a2c.METHODS)):
@@ -83,7 +86,8 @@ def run_atari_bench(methods: list[str], steps: int, warmup: int, with_sb3: bool,
             sb3 = time_sb3(family, steps, warmup, threads)
             if sb3 is not None:
                 rows.append(sb3)
-        rows += [time_divrepro(m, steps, warmup, device, threads) for m in mine]
+        rows += [time_divrepro(m, steps, warmup, device, threads, p)
+                 for p in precisions for m in mine]
     name = torch.cuda.get_device_name() if device != "cpu" else f"{os.cpu_count()} CPUs"
     machine = {"device": name, "torch": torch.__version__, "game": GAME,
                "timed_steps": str(steps), "warmup_steps": str(warmup)}

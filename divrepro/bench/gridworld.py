@@ -25,6 +25,7 @@ class BenchRow:
     lockstep_steps_per_s: float  # env steps per second of each seed
     threads: int = 1
     ref: str | None = None  # the SB3 row this one is compared with (default: the only one)
+    precision: str = "fp32"  # of the networks' training passes (core/precision.py)
 
     @property
     def total_steps_per_s(self) -> float:

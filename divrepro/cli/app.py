@@ -31,7 +31,7 @@ from divrepro.cli.options import (
     named_cells,
     run_options,
 )
-from divrepro.cli.sweep import PRIOR_TARGET_HELP, atari_options, sweep_app
+from divrepro.cli.sweep import PRECISION_HELP, PRIOR_TARGET_HELP, atari_options, sweep_app
 from divrepro.cli.tune import tune_app
 from divrepro.core.errors import Interrupted, UserError
 from divrepro.runs import SeedOutcome
@@ -194,11 +194,12 @@ def atari(
         help="DQN replay capacity in transitions (1M = about 7.1 GB). [default: 1,000,000]")
     ] = None,
     prior_target: Annotated[str | None, typer.Option(help=PRIOR_TARGET_HELP)] = None,
+    precision: Annotated[str | None, typer.Option(help=PRECISION_HELP)] = None,
 ) -> None:
     """Figs. 3 and 4: the DQN and A2C families on the Atari games (Sec. 4.3)."""
     train_named("atari", "--game", cells, run,
                 "Average (unclipped) return over the last ten training episodes", "{:.1f}",
-                **atari_options(replay_size, prior_target))
+                **atari_options(replay_size, prior_target, precision))
 
 
 def main() -> None:

@@ -67,18 +67,20 @@ def per_thread_count(threads: list[int], bench: Callable[[int], tuple[list, dict
 def bench_records(rows: list, machine: dict[str, str]) -> list[dict[str, object]]:
     """One dict per row: each row's steps/s, and its ratio to its own 1-seed and to SB3's rate
     (None where there is nothing to compare with), plus the machine's description."""
-    single = {(r.name, r.threads): r.total_steps_per_s for r in rows if r.seeds == 1}
+    single = {(r.name, r.threads, r.precision): r.total_steps_per_s for r in rows
+              if r.seeds == 1}
     sb3 = {(r.name, r.threads): r.total_steps_per_s for r in rows if r.name.startswith("stable")}
     sb3_rate = {t: v for (_, t), v in sb3.items()}
     out = []
     for r in rows:
-        base = single.get((r.name, r.threads))
+        base = single.get((r.name, r.threads, r.precision))
         if r.name.startswith("stable"):
             ref = r.total_steps_per_s
         else:
             ref = sb3.get((r.ref, r.threads)) if r.ref else sb3_rate.get(r.threads)
         implementation, _, method = r.name.partition(" ")
-        out.append({"implementation": implementation, "method": method, "threads": r.threads,
+        out.append({"implementation": implementation, "method": method,
+                    "precision": r.precision, "threads": r.threads,
                     "seeds": r.seeds, "steps_per_s_each_seed": round(r.lockstep_steps_per_s, 1),
                     "steps_per_s": round(r.total_steps_per_s, 1),
                     "x_own_1_seed": round(r.total_steps_per_s / base, 2) if base else None,
@@ -98,11 +100,12 @@ def print_bench(title: str, rows: list, machine: dict[str, str], sb3_asked: bool
             print(json.dumps(rec), flush=True)
         return
     table = Table(title=f"{title} (" + ", ".join(f"{k} {v}" for k, v in machine.items()) + ")")
-    for col in ("implementation", "threads", "seeds", "steps/s of each seed",
+    for col in ("implementation", "precision", "threads", "seeds", "steps/s of each seed",
                 "steps/s summed over seeds", "x own 1-seed", "x SB3"):
         table.add_column(col, justify="right")
     for rec in records:
-        table.add_row(f"{rec['implementation']} {rec['method']}", str(rec["threads"]),
+        table.add_row(f"{rec['implementation']} {rec['method']}", str(rec["precision"]),
+                      str(rec["threads"]),
                       str(rec["seeds"]), f"{rec['steps_per_s_each_seed']:,.0f}",
                       f"{rec['steps_per_s']:,.0f}", _ratio(rec["x_own_1_seed"]),
                       _ratio(rec["x_sb3"]))
@@ -134,10 +137,17 @@ def bench_mujoco(timing: SimpleNamespace) -> None:
 def bench_atari(
     timing: SimpleNamespace,
     device: Annotated[str, typer.Option(help="cpu, cuda or auto.")] = "cpu",
+    precision: Annotated[list[str] | None, typer.Option(
+        help="fp32 or bf16 (autocast for the training passes); repeatable. "
+             "[default: fp32 and bf16]")] = None,
 ) -> None:
-    """Agent steps/s on Freeway of the DQN and A2C learners, beside SB3's (same nets, ratio)."""
+    """Agent steps/s on Freeway of the DQN and A2C learners at each precision, beside SB3's
+    (same nets; x SB3 is against SB3's fp32 of the same family)."""
     from divrepro.bench.atari import run_atari_bench
+    from divrepro.core.precision import PRECISIONS
     from divrepro.sections.atari import METHODS
+
+    precisions = choose("--precision", precision, PRECISIONS, list(PRECISIONS))
 
     if timing.steps < 80:
         raise UserError(f"--steps must be at least 80, got {timing.steps}")
@@ -146,5 +156,5 @@ def bench_atari(
     dev = str(resolve_device(device))
     with console.status("timing (this trains for real)..."):
         rows, machine = per_thread_count(timing.threads, lambda t: run_atari_bench(
-            methods, timing.steps, timing.warmup, timing.sb3, dev, t))
+            methods, timing.steps, timing.warmup, timing.sb3, dev, t, precisions))
     print_bench("Atari training throughput (agent steps/s)", rows, machine, timing.sb3, timing.json)

@@ -30,6 +30,10 @@ PRIOR_TARGET_HELP = ("Div-A2C's prior pi' in Eq. (7): soft (its softmax policy, 
                      "writes the KL) or argmax (a one-hot of its greedy action, as the authors' "
                      "code); REPRODUCE.md says why soft is the default. [default: soft]")
 
+PRECISION_HELP = ("fp32, or bf16: the networks' training passes under bfloat16 autocast "
+                  "(weights and optimiser state stay float32; AMX on this CPU, tensor cores on "
+                  "a GPU). [default: fp32]")
+
 sweep_app = typer.Typer(help="Run a whole section's grid: resumable, locked, parallel.",
                         no_args_is_help=True, rich_markup_mode=None)
 SHARED = "Shared runs directory."
@@ -78,22 +82,28 @@ def sweep_atari(
     replay_size: Annotated[int | None, typer.Option(
         help="DQN replay capacity in transitions. [default: 1,000,000]")] = None,
     prior_target: Annotated[str | None, typer.Option(help=PRIOR_TARGET_HELP)] = None,
+    precision: Annotated[str | None, typer.Option(help=PRECISION_HELP)] = None,
 ) -> None:
     """Every (game, method) cell of Figs. 3-4 asked for: skipped, resumed or trained."""
     from divrepro.runs.sweep import section_tasks
 
     check_sweep_args(launch, run.checkpoint_every)
-    options = atari_options(replay_size, prior_target)
+    options = atari_options(replay_size, prior_target, precision)
     pairs, seed_list = named_selection("atari", "--game", cells, run, options)
     run_sweep("atari", section_tasks("atari", pairs, seed_list, run.budget, run.steps,
                                      run.runs_dir.resolve(), run.checkpoint_every, cells.device,
                                      options), launch)
 
 
-def atari_options(replay_size: int | None, prior_target: str | None) -> dict[str, Any]:
-    """``divrepro atari``'s --replay-size and --prior-target as cell options (none when left at
-    the default, so the run directories of default runs keep their configuration)."""
+def atari_options(replay_size: int | None, prior_target: str | None,
+                  precision: str | None = None) -> dict[str, Any]:
+    """``divrepro atari``'s --replay-size, --prior-target and --precision as cell options (none
+    when left at the default)."""
     from divrepro.algos.a2c import PRIOR_TARGETS
+    from divrepro.core.precision import PRECISIONS
+
+    if precision is not None and precision not in PRECISIONS:
+        raise UserError(f"unknown --precision {precision!r}; choose from {', '.join(PRECISIONS)}")
 
     if replay_size is not None and replay_size < 1_000:
         raise UserError(f"--replay-size must be at least 1000, got {replay_size}")
@@ -101,6 +111,8 @@ def atari_options(replay_size: int | None, prior_target: str | None) -> dict[str
         raise UserError(f"unknown --prior-target {prior_target!r}; choose from "
                         f"{', '.join(PRIOR_TARGETS)}")
     options: dict[str, Any] = {} if replay_size is None else {"replay_size": replay_size}
+    if precision is not None:
+        options["precision"] = precision
     return options if prior_target is None else {**options, "prior_target": prior_target}
 
 

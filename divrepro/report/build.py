@@ -73,10 +73,12 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True) -> 
              "Mean over seeds of each seed's mean return over its last ten training episodes; "
              "'mean during training' averages the running last-10 return over all episodes "
              "(higher: scored earlier); 'last-10 success' is the share of the last ten "
-             "episodes with any reward (the sparse tasks)."),
+             "episodes with any reward (the sparse tasks); 'active share' is a Div cell's "
+             "median share of exploration-phase updates with its diversity term active "
+             "(REPRODUCE.md; '-' for a baseline or a run older than the diagnostics)."),
             ("atari", "Atari final scores (Figs. 3 and 4 games)",
              "Mean over seeds of each seed's mean unclipped return over its last ten training "
-             "episodes (full games, all lives).")):
+             "episodes (full games, all lives); 'active share' as in the MuJoCo table.")):
         df = scores.final_scores(runs, section)
         if df.empty:
             continue

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from divrepro.activity import CELL_ACTIVE_MIN, cell_activity
 from divrepro.paper import ATARI_REFERENCE, METHOD_LABELS
 from divrepro.report.load import Run
 from divrepro.stats import running_last_k_mean
@@ -28,16 +29,25 @@ def final_scores(runs: list[Run], section: str) -> pd.DataFrame:
                      "during": _mean_during_training(run),
                      # "any reward in the episode" only means success on the sparse tasks
                      "success": (run.result.get("last10_success")
-                                 if str(run.spec["env"][key]).startswith("Sparse") else None)})
+                                 if str(run.spec["env"][key]).startswith("Sparse") else None),
+                     # None for a baseline, or a run older than the diagnostics
+                     "active": run.active_share})
     if not rows:
         return pd.DataFrame()
     df = pd.DataFrame(rows)
     out = df.groupby([key, "method"], sort=True).agg(
         seeds=("seed", "count"), steps=("steps", "max"), episodes=("episodes", "sum"),
         mean=("last10", "mean"), sd=("last10", "std"), median=("last10", "median"),
-        success=("success", "mean"), during=("during", "mean")).reset_index()
+        success=("success", "mean"), during=("during", "mean"),
+        active_share=("active", _median_share)).reset_index()
     out["label"] = out["method"].map(lambda m: METHOD_LABELS.get(m, m))
     return out
+
+
+def _median_share(shares: pd.Series) -> float:
+    """A cell's active share: the median over its seeds that logged diagnostics (NaN if none)."""
+    median, _ = cell_activity([float(x) for x in shares if x is not None and x == x])
+    return np.nan if median is None else median
 
 
 def _mean_during_training(run: Run) -> float | None:
@@ -52,8 +62,9 @@ def scores_markdown(df: pd.DataFrame, section: str) -> str:
         return ""
     key = CELL_KEY[section]
     head = [f"| {key} | method | seeds | steps/seed | mean last-10 return | sd | median |"
-            " mean during training |" + (" last-10 success |" if section == "mujoco" else "")]
-    head.append("|" + "---|" * (9 if section == "mujoco" else 8))
+            " mean during training |" + (" last-10 success |" if section == "mujoco" else "")
+            + " active share |"]
+    head.append("|" + "---|" * (10 if section == "mujoco" else 9))
     for r in df.itertuples():
         def fmt(v: float) -> str:
             return "-" if v is None or not np.isfinite(v) else f"{v:.2f}"
@@ -62,8 +73,16 @@ def scores_markdown(df: pd.DataFrame, section: str) -> str:
                 f"{fmt(r.sd)} | {fmt(r.median)} | {fmt(r.during)} |")
         if section == "mujoco":
             line += f" {fmt(r.success)} |"
+        line += f" {_share(r.active_share)} |"
         head.append(line)
     return "\n".join(head)
+
+
+def _share(share: float) -> str:
+    """A Div cell's active share, marked when its term was off (activity.py); '-' without."""
+    if share is None or not np.isfinite(share):
+        return "-"
+    return f"{share:.2f}" + ("" if share >= CELL_ACTIVE_MIN else " (inactive: not a test)")
 
 
 def human_normalised(score: float, game: str) -> float:

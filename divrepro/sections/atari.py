@@ -65,21 +65,23 @@ class Atari(Section):
 
     def config(self, cell: str, method: str, total_steps: int,
                replay_size: int | None = None, prior_target: str | None = None,
-               **options: Any) -> DQNConfig | a2c.A2CConfig:
-        """``replay_size`` sets the DQN family's replay, ``prior_target`` Div-A2C's pi'."""
+               precision: str | None = None, **options: Any) -> DQNConfig | a2c.A2CConfig:
+        """``replay_size`` sets the DQN family's replay, ``prior_target`` Div-A2C's pi',
+        ``precision`` both families' (core/precision.py)."""
+        precision = precision or "fp32"
         if family(method) == "dqn":
             starts = 80_000 if total_steps >= 1_000_000 else learning_starts_for(total_steps)
             preset = dict(NATURE_DQN)
             if replay_size is not None:
                 preset["buffer_size"] = replay_size
             return DQNConfig(method=method, total_steps=total_steps, learning_starts=starts,
-                             **preset)
+                             precision=precision, **preset)
         updates = total_steps // (a2c.A2CConfig.num_envs * a2c.A2CConfig.n_steps)
         # a prior every 100 updates; short budgets freeze one every tenth of the run instead,
         # so that Eq. (7) is active in them too
         prior_every = 100 if updates >= 1_000 else max(1, updates // 10)
         return a2c.A2CConfig(method=method, total_steps=total_steps, prior_every=prior_every,
-                             prior_target=prior_target or "soft")
+                             prior_target=prior_target or "soft", precision=precision)
 
     def env_spec(self, cell: str, **options: Any) -> dict[str, Any]:
         return {"game": cell, "frame_skip": 4, "sticky_actions": 0.0}

@@ -136,3 +136,17 @@ def test_interrupted_report_says_so_in_one_line(tmp_path):
     assert r.stderr.strip().splitlines() == [
         "divrepro: interrupted; every file already written is complete (each is written whole "
         "or not at all); run the same command again to finish"]
+
+
+def test_bench_atari_json_times_both_precisions():
+    import json
+
+    r = divrepro("bench", "atari", "--json", "--method", "a2c", "--steps", "160", "--warmup",
+                 "80", "--no-sb3")
+    assert r.returncode == 0, r.stderr
+    rows = [json.loads(line) for line in r.stdout.splitlines()]
+    assert [(x["implementation"], x["method"], x["precision"]) for x in rows] == [
+        ("divrepro", "a2c", "fp32"), ("divrepro", "a2c", "bf16")]
+    assert all(x["steps_per_s"] > 0 and "x_sb3" in x for x in rows)
+    r = divrepro("bench", "atari", "--precision", "fp16", "--no-sb3")
+    assert r.returncode == 2 and "--precision" in r.stderr

@@ -83,3 +83,28 @@ def test_verdict_by_interval_no_runs_and_the_claim_frame_by_hand():
         pytest.approx(0.3))
     assert c.loc["dqn", "p_one_sided"] == pytest.approx(1 / 6)  # only {1.0, 0.6} beats 0.7
     assert bool(c.loc["dqn", "div_active"]) is True
+
+
+def test_mujoco_scores_give_div_cells_their_median_active_share():
+    """Three Div-DDPG seeds with shares 1, 1 and 0 (median 1.0), two seeds of a second Div
+    method both inactive (0.0), a baseline with no diagnostics ('-')."""
+    from divrepro.report.scores import final_scores, scores_markdown
+
+    def run(method: str, seed: int, grad_share: float | None) -> Run:
+        progress = pd.DataFrame({"step": np.arange(1, 11) * 100, "return": np.ones(10)})
+        if grad_share is not None:
+            progress["updates"], progress["grad_share"] = 100, grad_share
+            progress["alpha_floor_share"] = 0.0
+        spec = {"section": "mujoco", "env": {"task": "SparseReacher"}, "method": method,
+                "seed": seed}
+        return Run(Path("."), spec, progress, {"steps": 1_000, "last10_return": 1.0})
+
+    runs = ([run("ddpg-div-dis", k, s) for k, s in enumerate([0.5, 0.5, 0.0])]
+            + [run("ddpg-div-linear", k, 0.001) for k in range(2)] + [run("ddpg-ou", 0, None)])
+    df = final_scores(runs, "mujoco").set_index("method")
+    assert df.loc["ddpg-div-dis", "active_share"] == 1.0
+    assert df.loc["ddpg-div-linear", "active_share"] == 0.0
+    assert np.isnan(df.loc["ddpg-ou", "active_share"])
+    md = scores_markdown(final_scores(runs, "mujoco"), "mujoco")
+    assert "| 1.00 |" in md and "0.00 (inactive: not a test) |" in md
+    assert md.splitlines()[-1].endswith("| - |")  # OU noise, the baseline

@@ -147,8 +147,9 @@ def test_every_method_runs_the_smoke_budget_on_freeway(method, tmp_path):
     assert f'"steps": {ar.SMOKE_STEPS}' in result
 
 
-def test_a2c_learns_cartpole_through_the_atari_code_path():
-    cfg = a2c.A2CConfig(method="a2c", total_steps=60_000, num_envs=8)
+@pytest.mark.parametrize("precision", ["fp32", "bf16"])
+def test_a2c_learns_cartpole_through_the_atari_code_path(precision):
+    cfg = a2c.A2CConfig(method="a2c", total_steps=60_000, num_envs=8, precision=precision)
     trainer = a2c.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
     trainer.run()
     returns = [r["return"] for r in trainer.rows[0]]
@@ -219,9 +220,11 @@ def test_div_a2c_with_tied_priors_has_no_proactive_term_and_its_diagnostics_say_
     assert w["updates"] == 1 and w["grad_share"] == 0.0 and w["distance_mean"] > 1e-4
 
 
-def test_dqn_learns_cartpole_through_the_atari_code_path():
+@pytest.mark.parametrize("precision", ["fp32", "bf16"])
+def test_dqn_learns_cartpole_through_the_atari_code_path(precision):
     cfg = ar.atari_dqn_config(method="dqn", total_steps=20_000, learning_starts=1_000, lr=1e-3,
-                             train_freq=1, target_update=500, buffer_size=20_000, eps_final=0.02)
+                             train_freq=1, target_update=500, buffer_size=20_000, eps_final=0.02,
+                             precision=precision)
     trainer = dqn_collectors.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
     trainer.run()
     returns = [r["return"] for r in trainer.rows[0]]
@@ -265,3 +268,21 @@ def test_frame_trainers_draw_only_from_their_named_streams(make):
     assert first.rows[0] and len(first.rows[0]) == len(second.rows[0])
     returns = [[r["return"] for r in t.rows[0]] for t in (first, second, third)]
     assert returns[0] == returns[1] and returns[0] != returns[2]
+
+
+def test_bf16_trains_float32_weights_and_is_recorded():
+    """Autocast changes the passes, not the parameters: after bf16 updates every weight, its
+    gradient and Adam's moments are float32; the precision is a field of config.json."""
+    cfg = ar.atari_dqn_config(method="dqn", total_steps=300, learning_starts=100, train_freq=1,
+                             buffer_size=300, precision="bf16")
+    trainer = dqn_collectors.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
+    before = [p.detach().clone() for p in trainer.learner.online.parameters()]
+    trainer.run()
+    params = list(trainer.learner.online.parameters())
+    assert all(p.dtype == torch.float32 and p.grad.dtype == torch.float32 for p in params)
+    assert all(m.dtype == torch.float32 for m in trainer.learner.optimizer.exp_avgs)
+    assert any(not torch.equal(a, b) for a, b in zip(before, params))
+    assert cfg.to_dict()["precision"] == "bf16"
+    assert ar.SECTION.config("Freeway", "a2c", 1000, precision="bf16").precision == "bf16"
+    with pytest.raises(ValueError, match="precision"):
+        ar.atari_dqn_config(method="dqn", precision="fp16")

@@ -1,0 +1,36 @@
+"""Mixed precision for the networks: ``fp32`` (the default) or ``bf16`` autocast.
+
+Under ``bf16`` the forward passes of a training update (and their backward passes, which follow
+the forward's dtypes) run in bfloat16 where torch's autocast allows it, on the CPU's AMX units
+or a GPU's tensor cores; the weights, their gradients and the optimiser state stay float32
+(autocast never changes a parameter), and losses are computed from outputs cast back to
+float32. Acting keeps float32: at batch 1 it is faster on this CPU (REPRODUCE.md, Atari
+throughput).
+"""
+
+from __future__ import annotations
+
+import contextlib
+
+import torch
+
+PRECISIONS = ("fp32", "bf16")
+
+
+def check_precision(precision: str) -> None:
+    if precision not in PRECISIONS:
+        raise ValueError(f"unknown precision {precision!r}; choose from {', '.join(PRECISIONS)}")
+
+
+def autocast(device: torch.device, precision: str) -> contextlib.AbstractContextManager:
+    """The context the training forward passes run in: bf16 autocast, or nothing for fp32."""
+    check_precision(precision)
+    if precision == "fp32":
+        return contextlib.nullcontext()
+    return torch.autocast(device.type, dtype=torch.bfloat16)
+
+
+def float32_head(head: torch.nn.Module, h: torch.Tensor) -> torch.Tensor:
+    """``head(h)`` in float32 even inside an autocast region (a no-op outside one)."""
+    with torch.autocast(h.device.type, enabled=False):
+        return head(h.float())
