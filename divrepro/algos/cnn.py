@@ -32,7 +32,8 @@ class NatureCNN(nn.Module):
         self.out_features = 64 * 7 * 7
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        x = (x.float() / 255.0).contiguous(memory_format=torch.channels_last)
+        # reorder the uint8 frames (a quarter of the bytes), then scale: the same values
+        x = x.contiguous(memory_format=torch.channels_last).float() / 255.0
         return self.convs(x).flatten(1)
 
 

@@ -3,8 +3,8 @@
 DQN side: one env, an update (batch 32) every 4 agent steps after ``warmup`` random steps,
 Nature CNN; SB3's DQN with CnnPolicy and the same settings on FreewayNoFrameskip-v4 with its
 AtariWrapper and 4 stacked frames. A2C side: 16 envs x 5 steps per update, Nature CNN; SB3's A2C
-with CnnPolicy and the same. Only steps after learning starts are timed (A2C: after the first
-``warmup`` steps).
+with CnnPolicy and the same, both timed over ten times the DQN's steps (an update is 80 agent
+steps). Only steps after learning starts are timed (A2C: after the first ``warmup`` steps).
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from divrepro.bench.gridworld import BenchRow, sb3_rate
 from divrepro.sections.atari import DQN_FAMILY, SECTION
 
 GAME = "Freeway"
+A2C_STEPS_FACTOR = 10  # 2,000 DQN steps are 500 updates; 20,000 A2C steps are 250
 
 
 def time_divrepro(method: str, steps: int, warmup: int, device: str, threads: int,
@@ -32,7 +33,9 @@ def time_divrepro(method: str, steps: int, warmup: int, device: str, threads: in
                                   learning_starts=warmup, buffer_size=warmup + steps,
                                   precision=precision)
     else:
-        cfg = a2c.A2CConfig(method=method, total_steps=warmup + steps, precision=precision)
+        # the section's config: short budgets freeze a prior every tenth of the run, so
+        # Div-A2C's timed steps include its five priors' forward passes
+        cfg = SECTION.config(GAME, method, warmup + steps, precision=precision)
     trainer = SECTION.make_trainer(GAME, cfg, [0], torch.device(device))
     trainer.run(until=warmup)
     if device != "cpu":
@@ -82,13 +85,16 @@ def run_atari_bench(methods: list[str], steps: int, warmup: int, with_sb3: bool,
         mine = [m for m in methods if m in members]
         if not mine:
             continue
+        # an A2C update is 80 agent steps: time it over A2C_STEPS_FACTOR x more steps
+        n = steps if family == "dqn" else steps * A2C_STEPS_FACTOR
         if with_sb3 and device == "cpu":
-            sb3 = time_sb3(family, steps, warmup, threads)
+            sb3 = time_sb3(family, n, warmup, threads)
             if sb3 is not None:
                 rows.append(sb3)
-        rows += [time_divrepro(m, steps, warmup, device, threads, p)
+        rows += [time_divrepro(m, n, warmup, device, threads, p)
                  for p in precisions for m in mine]
     name = torch.cuda.get_device_name() if device != "cpu" else f"{os.cpu_count()} CPUs"
     machine = {"device": name, "torch": torch.__version__, "game": GAME,
-               "timed_steps": str(steps), "warmup_steps": str(warmup)}
+               "timed_steps": f"{steps} (A2C {steps * A2C_STEPS_FACTOR})",
+               "warmup_steps": str(warmup)}
     return rows, machine
