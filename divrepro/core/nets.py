@@ -84,7 +84,7 @@ class EnsembleMLP(nn.Module):
             if i < last:
                 if self.layer_norm:  # parameter-free, as noise must not be absorbed by gains
                     x = torch.nn.functional.layer_norm(x, x.shape[-1:])
-                x = torch.relu(x)
+                x = torch.relu_(x)  # in place: the layer output is not kept for backward
         return x
 
 

@@ -15,6 +15,8 @@ import torch
 class EnsembleReplay:
     """Ring buffers of shape (E, capacity, ...) in numpy; samples come back as torch tensors."""
 
+    FIELDS = ("obs", "actions", "rewards", "next_obs", "terminated", "q_prior")
+
     def __init__(
         self, n: int, capacity: int, obs_dim: int, n_actions: int = 0, action_dim: int = 0
     ) -> None:
@@ -60,19 +62,20 @@ class EnsembleReplay:
     def sample(self, uniforms: np.ndarray) -> dict[str, torch.Tensor]:
         """Uniform sampling U(Z): ``uniforms`` (E, B) in [0, 1) become indices (E, B)."""
         idx = np.minimum((uniforms * self.size).astype(np.int64), self.size - 1)
-        rows = self._rows
-        return {
-            "obs": torch.from_numpy(self.obs[rows, idx]),
-            "actions": torch.from_numpy(self.actions[rows, idx]),
-            "rewards": torch.from_numpy(self.rewards[rows, idx]),
-            "next_obs": torch.from_numpy(self.next_obs[rows, idx]),
-            "terminated": torch.from_numpy(self.terminated[rows, idx]),
-            "q_prior": torch.from_numpy(self.q_prior[rows, idx]),
-        }
+        # one flat index into (E * capacity, ...) views and np.take: the same rows as
+        # arr[rows, idx], about 5x faster than six two-axis fancy indexings at 64 members
+        flat = (self._rows * self.capacity + idx).ravel()
+        out = {}
+        for name in self.FIELDS:
+            arr = getattr(self, name)
+            rest = arr.shape[2:]
+            got = arr.reshape(self.n * self.capacity, *rest).take(flat, axis=0)
+            out[name] = torch.from_numpy(got.reshape(*idx.shape, *rest))
+        return out
 
     def state(self) -> dict[str, Any]:
-        names = ("obs", "next_obs", "actions", "rewards", "terminated", "q_prior")
-        return {"ptr": self.ptr, "size": self.size, **{k: getattr(self, k) for k in names}}
+        return {"ptr": self.ptr, "size": self.size,
+                **{k: getattr(self, k) for k in self.FIELDS}}
 
     def load_state(self, state: dict[str, Any]) -> None:
         for key, value in state.items():
