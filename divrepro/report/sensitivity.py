@@ -79,7 +79,8 @@ def choose_setting(df: pd.DataFrame, diversity: bool) -> tuple[dict[str, Any], b
     elif diversity:
         rows = rows[rows["active_share"] == rows["active_share"].max()]
     best = rows.iloc[int(np.argmax(rows["score_mean"].to_numpy()))]
-    knobs = {k: best[k] for k in df.columns if k in KNOBS and pd.notna(best[k])}
+    knobs = {k: best[k].item() if hasattr(best[k], "item") else best[k]  # plain Python values
+             for k in df.columns if k in KNOBS and pd.notna(best[k])}
     return knobs, bool(best["active"]) if diversity else True
 
 
