@@ -29,6 +29,13 @@ TASKS = {
 # read off Fig. 5's x-axes (the text gives no budget); 1M for the dense tasks
 PAPER_STEPS = {"SparseHalfCheetah": 200_000, "SparseReacher": 100_000}
 
+# The settings each method runs with: what `divrepro tune mujoco` chose on SparseReacher's
+# tuning seeds 1000-1002 (REPRODUCE.md, "Div-DDPG with its term switched on"). Keys are
+# `divrepro tune --grid` knobs (divrepro/tuning.py); config.json records the result.
+PRESETS: dict[str, dict[str, Any]] = {
+    "ddpg-div-dis": {"delta": 0.6, "c": 4.0},
+}
+
 
 class Mujoco(Section):
     name = "mujoco"
@@ -48,8 +55,12 @@ class Mujoco(Section):
             raise UserError(f"unknown task {cell!r}; choose from {', '.join(TASKS)}")
 
     def config(self, cell: str, method: str, total_steps: int, **options: Any) -> DDPGConfig:
-        return DDPGConfig(method=method, total_steps=total_steps,
-                          learning_starts=learning_starts_for(total_steps))
+        """DDPGConfig's defaults with the method's tuned preset (PRESETS)."""
+        from divrepro.tuning import apply_point
+
+        cfg = DDPGConfig(method=method, total_steps=total_steps,
+                         learning_starts=learning_starts_for(total_steps))
+        return apply_point(cfg, PRESETS.get(method, {}))
 
     def env_spec(self, cell: str, **options: Any) -> dict[str, Any]:
         return {"id": TASKS[cell], "task": cell}

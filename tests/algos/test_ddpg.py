@@ -233,3 +233,16 @@ def test_div_ddpg_progress_carries_the_diagnostics_and_baselines_leave_them_empt
             assert 0.0 < last["grad_share"] < 1.0 and math.isfinite(last["distance_mean"])
         else:
             assert "grad_share" not in last
+
+
+def test_mujoco_configs_carry_the_tuned_presets():
+    from divrepro.sections.mujoco import PRESETS, SECTION
+    from divrepro.tuning import KNOBS
+
+    for method, point in PRESETS.items():
+        cfg = SECTION.config("SparseReacher", method, 1_000)
+        for knob, value in point.items():
+            field = KNOBS[knob][0]
+            got = getattr(cfg.div, field[4:]) if field.startswith("div.") else getattr(cfg, field)
+            assert got == value, (method, knob)
+    assert SECTION.config("SparseReacher", "ddpg-div-dis", 1_000).div.delta == 0.6
