@@ -34,6 +34,8 @@ PAPER_STEPS = {"SparseHalfCheetah": 200_000, "SparseReacher": 100_000}
 # `divrepro tune --grid` knobs (divrepro/tuning.py); config.json records the result.
 PRESETS: dict[str, dict[str, Any]] = {
     "ddpg-div-dis": {"delta": 0.6, "c": 4.0},
+    "ddpg-div-linear": {"alpha0": 1.0, "c": 4.0},
+    "ddpg-param": {"param_delta": 0.1},
 }
 
 
