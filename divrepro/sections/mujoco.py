@@ -36,6 +36,7 @@ PRESETS: dict[str, dict[str, Any]] = {
     "ddpg-div-dis": {"delta": 0.6, "c": 4.0},
     "ddpg-div-linear": {"alpha0": 1.0, "c": 4.0},
     "ddpg-param": {"param_delta": 0.1},
+    "ddpg-ou": {"ou_sigma": 0.5},
 }
 
 
