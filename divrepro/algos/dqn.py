@@ -208,11 +208,10 @@ class DQNLearner:
         if self.icm is not None:
             rewards = rewards + self.intrinsic_reward(batch)
         amp = autocast(self.device, cfg.precision)
-        with torch.no_grad(), amp:
+        with torch.no_grad(), amp:  # td_target's ops are elementwise: autocast leaves them fp32
             next_online = self.online(batch["next_obs"]).float() if cfg.double_q else None
-            q_next = self.target(batch["next_obs"]).float()
-        with torch.no_grad():
-            y = td_target(rewards, batch["terminated"], q_next, cfg.gamma, next_online)
+            y = td_target(rewards, batch["terminated"], self.target(batch["next_obs"]).float(),
+                          cfg.gamma, next_online)
         with amp:
             q_all = self.online(batch["obs"]).float()  # the losses in float32
         q_sa = q_all.gather(2, batch["actions"].unsqueeze(2)).squeeze(2)

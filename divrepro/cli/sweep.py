@@ -110,10 +110,8 @@ def atari_options(replay_size: int | None, prior_target: str | None,
     if prior_target is not None and prior_target not in PRIOR_TARGETS:
         raise UserError(f"unknown --prior-target {prior_target!r}; choose from "
                         f"{', '.join(PRIOR_TARGETS)}")
-    options: dict[str, Any] = {} if replay_size is None else {"replay_size": replay_size}
-    if precision is not None:
-        options["precision"] = precision
-    return options if prior_target is None else {**options, "prior_target": prior_target}
+    given = {"replay_size": replay_size, "prior_target": prior_target, "precision": precision}
+    return {k: v for k, v in given.items() if v is not None}
 
 
 def check_sweep_args(launch: SimpleNamespace, checkpoint_every: int) -> None:

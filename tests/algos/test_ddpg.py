@@ -101,25 +101,38 @@ def test_div_ddpg_alpha_follows_its_rule_inside_the_learner(method, delta, expec
     trainer.close()
 
 
+def _div_learner_and_batch(alpha: float, clip_c: float, alpha_min: float = 1e-3,
+                           **fields: float):
+    """A one-seed Div-DDPG learner with a fixed alpha and a batch whose prior actions a' lie
+    0.3 N(0, 1) off pi(s); ``fields`` override DDPGConfig's (default: critic_lr 0)."""
+    from dataclasses import replace
+
+    from divrepro.algos.ddpg import DDPGLearner
+
+    cfg = DDPGConfig(method="ddpg-div-dis", total_steps=10, learning_starts=0,
+                     **{"critic_lr": 0.0, **fields})
+    cfg = replace(cfg, div=replace(cfg.div, rule="fixed", alpha_init=alpha, clip_c=clip_c,
+                                   alpha_min=alpha_min))
+    learner = DDPGLearner(cfg, [0], obs_dim=3, act_dim=2, act_scale=1.0)
+    g = torch.Generator().manual_seed(0)
+    obs = torch.randn(1, 64, 3, generator=g)
+    with torch.no_grad():
+        prior = learner.pi(learner.actor, obs) + 0.3 * torch.randn(1, 64, 2, generator=g)
+    batch = {"obs": obs, "actions": prior, "rewards": torch.zeros(1, 64),
+             "next_obs": obs, "terminated": torch.zeros(1, 64)}
+    return learner, batch
+
+
 def test_div_ddpg_update_pushes_the_actor_away_from_the_prior_actions():
     """Eq. 6's sign inside the learner: from the same weights and batch, one update with a
     large alpha raises the distance between pi(s) and the replay's prior actions a', and more
     than the same update without the term moves it."""
-    from dataclasses import replace
-
-    from divrepro.algos.ddpg import DDPGLearner, action_mse
+    from divrepro.algos.ddpg import action_mse
 
     def ratio(alpha: float) -> float:
-        cfg = DDPGConfig(method="ddpg-div-dis", total_steps=10, learning_starts=0,
-                         actor_lr=1e-3)
-        cfg = replace(cfg, div=replace(cfg.div, rule="fixed", alpha_init=alpha, clip_c=10.0))
-        learner = DDPGLearner(cfg, [0], obs_dim=3, act_dim=2, act_scale=1.0)
-        g = torch.Generator().manual_seed(0)
-        obs = torch.randn(1, 64, 3, generator=g)
-        with torch.no_grad():
-            prior = learner.pi(learner.actor, obs) + 0.3 * torch.randn(1, 64, 2, generator=g)
-        batch = {"obs": obs, "actions": prior, "rewards": torch.zeros(1, 64),
-                 "next_obs": obs, "terminated": torch.zeros(1, 64)}
+        learner, batch = _div_learner_and_batch(alpha, clip_c=10.0, actor_lr=1e-3,
+                                                critic_lr=1e-3)
+        obs, prior = batch["obs"], batch["actions"]
 
         def distance() -> float:
             with torch.no_grad():
@@ -175,24 +188,6 @@ def test_ddpg_seeds_trained_together_stay_independent(method):
     pd.testing.assert_frame_equal(a, b)
     assert not pd.DataFrame(with_1[1]).drop(columns="wall_time").equals(
         pd.DataFrame(with_2[1]).drop(columns="wall_time"))
-
-
-def _div_learner_and_batch(alpha: float, clip_c: float, alpha_min: float = 1e-3):
-    from dataclasses import replace
-
-    from divrepro.algos.ddpg import DDPGLearner
-
-    cfg = DDPGConfig(method="ddpg-div-dis", total_steps=10, learning_starts=0, critic_lr=0.0)
-    cfg = replace(cfg, div=replace(cfg.div, rule="fixed", alpha_init=alpha, clip_c=clip_c,
-                                   alpha_min=alpha_min))
-    learner = DDPGLearner(cfg, [0], obs_dim=3, act_dim=2, act_scale=1.0)
-    g = torch.Generator().manual_seed(0)
-    obs = torch.randn(1, 64, 3, generator=g)
-    with torch.no_grad():
-        prior = learner.pi(learner.actor, obs) + 0.3 * torch.randn(1, 64, 2, generator=g)
-    batch = {"obs": obs, "actions": prior, "rewards": torch.zeros(1, 64),
-             "next_obs": obs, "terminated": torch.zeros(1, 64)}
-    return learner, batch
 
 
 def test_div_ddpg_diagnostics_by_hand():
