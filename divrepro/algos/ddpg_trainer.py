@@ -14,6 +14,7 @@ from divrepro.core import rng
 from divrepro.core.diagnostics import with_diagnostics
 from divrepro.core.replay import EnsembleReplay
 from divrepro.core.trainer import Trainer
+from divrepro.envs.posture import POSTURE_COLUMNS, has_torso, on_back, torso_pitch
 from divrepro.envs.state import env_state, load_env_state
 from divrepro.runs import PROGRESS_COLUMNS
 
@@ -21,7 +22,8 @@ from divrepro.runs import PROGRESS_COLUMNS
 class DDPGTrainer(Trainer):
     """E = len(seeds) copies of ``make_env()``: act, store, one update per step."""
 
-    columns = with_diagnostics(PROGRESS_COLUMNS)
+    # the posture columns are empty except on the half-cheetahs (envs/posture.py)
+    columns = with_diagnostics((*PROGRESS_COLUMNS[:-1], *POSTURE_COLUMNS, PROGRESS_COLUMNS[-1]))
     _NETS = ("actor", "actor_target", "perturbed", "critic", "critic_target")
 
     def __init__(self, cfg: DDPGConfig, make_env: Callable[[], gym.Env], seeds: list[int],
@@ -48,6 +50,8 @@ class DDPGTrainer(Trainer):
         self.ep_ret, self.ep_len = np.zeros(n), np.zeros(n, dtype=np.int64)
         self.ep_hits = np.zeros(n, dtype=bool)
         self.episodes = np.zeros(n, dtype=np.int64)
+        self.torso = has_torso(self.envs[0])
+        self.ep_on_back = np.zeros(n, dtype=np.int64)  # steps of the episode spent on its back
         self.param = cfg.method == "ddpg-param"
         if self.param:
             self._perturb(np.arange(n))
@@ -74,6 +78,8 @@ class DDPGTrainer(Trainer):
         self.ep_ret += reward
         self.ep_len += 1
         self.ep_hits |= reward > 0
+        if self.torso:
+            self.ep_on_back += [on_back(torso_pitch(e)) for e in self.envs]
         self.obs = next_obs
         if done.any():
             self._end_episodes(step, done)
@@ -99,13 +105,22 @@ class DDPGTrainer(Trainer):
                 "alpha": float(learner.alpha[k]) if cfg.diversity else None,
                 "distance": (float(learner.last_distance[k])
                              if cfg.diversity or self.param else None),
-                **window, "wall_time": round(self.wall(), 3),
+                **window, **self._posture(k), "wall_time": round(self.wall(), 3),
             })
             self.obs[k] = self.envs[k].reset()[0]
             self.ou[k] = 0.0
         self.ep_ret[done], self.ep_len[done], self.ep_hits[done] = 0.0, 0, False
+        self.ep_on_back[done] = 0
         if self.param:
             self._perturb(idx)
+
+    def _posture(self, k: int) -> dict[str, Any]:
+        """Member k's torso at its episode's end (before the reset) and its share of the
+        episode on its back; None off the half-cheetahs."""
+        if not self.torso:
+            return dict.fromkeys(POSTURE_COLUMNS)
+        return {"torso_pitch": round(torso_pitch(self.envs[k]), 4),
+                "on_back_share": round(float(self.ep_on_back[k] / self.ep_len[k]), 4)}
 
     def shared_state(self) -> dict[str, Any]:
         L, replay = self.learner, self.replay.state()
@@ -131,7 +146,7 @@ class DDPGTrainer(Trainer):
                 "envs": [env_state(e) for e in self.envs],
                 "obs": self.obs.copy(), "ou": self.ou.copy(), "ep_ret": self.ep_ret.copy(),
                 "ep_len": self.ep_len.copy(), "ep_hits": self.ep_hits.copy(),
-                "episodes": self.episodes.copy()}
+                "ep_on_back": self.ep_on_back.copy(), "episodes": self.episodes.copy()}
 
     def load_seed_state(self, ps: dict[str, Any], shared: dict[str, Any]) -> None:
         L = self.learner
@@ -155,6 +170,8 @@ class DDPGTrainer(Trainer):
         self.obs, self.ou = np.array(ps["obs"]), np.array(ps["ou"])
         self.ep_ret, self.ep_len = np.array(ps["ep_ret"]), np.array(ps["ep_len"])
         self.ep_hits, self.episodes = np.array(ps["ep_hits"]), np.array(ps["episodes"])
+        # checkpoints from before the posture columns have no count: the episode restarts at 0
+        self.ep_on_back = np.array(ps.get("ep_on_back", np.zeros(len(self.seeds), np.int64)))
 
     def close(self) -> None:
         for e in self.envs:
