@@ -31,15 +31,18 @@ def final_scores(runs: list[Run], section: str) -> pd.DataFrame:
                      "success": (run.result.get("last10_success")
                                  if str(run.spec["env"][key]).startswith("Sparse") else None),
                      # None for a baseline, or a run older than the diagnostics
-                     "active": run.active_share})
+                     "active": run.active_share,
+                     "on_back": _ends_on_back(run)})
     if not rows:
         return pd.DataFrame()
     df = pd.DataFrame(rows)
-    out = df.groupby([key, "method"], sort=True).agg(
-        seeds=("seed", "count"), steps=("steps", "max"), episodes=("episodes", "sum"),
+    # one row per budget too: a short run and a paper-budget run of a cell are not one sample
+    out = df.groupby([key, "method", "steps"], sort=True).agg(
+        seeds=("seed", "count"), episodes=("episodes", "sum"),
         mean=("last10", "mean"), sd=("last10", "std"), median=("last10", "median"),
         success=("success", "mean"), during=("during", "mean"),
-        active_share=("active", _median_share)).reset_index()
+        active_share=("active", _median_share),
+        on_back=("on_back", "mean")).reset_index()
     out["label"] = out["method"].map(lambda m: METHOD_LABELS.get(m, m))
     return out
 
@@ -48,6 +51,16 @@ def _median_share(shares: pd.Series) -> float:
     """A cell's active share: the median over its seeds that logged diagnostics (NaN if none)."""
     median, _ = cell_activity([float(x) for x in shares if x is not None and x == x])
     return np.nan if median is None else median
+
+
+def _ends_on_back(run: Run) -> float | None:
+    """1.0 if the run's last episode spent most of its steps with the torso on its back (the
+    paper's HalfCheetah local optimum, envs/posture.py), 0.0 if not; None off the half-cheetahs
+    or for a run older than the posture columns."""
+    if not len(run.progress) or "on_back_share" not in run.progress:
+        return None
+    last = run.progress["on_back_share"].iloc[-1]
+    return None if last != last else float(last > 0.5)
 
 
 def _mean_during_training(run: Run) -> float | None:
@@ -61,10 +74,11 @@ def scores_markdown(df: pd.DataFrame, section: str) -> str:
     if df.empty:
         return ""
     key = CELL_KEY[section]
+    mujoco = section == "mujoco"
     head = [f"| {key} | method | seeds | steps/seed | mean last-10 return | sd | median |"
-            " mean during training |" + (" last-10 success |" if section == "mujoco" else "")
-            + " active share |"]
-    head.append("|" + "---|" * (10 if section == "mujoco" else 9))
+            " mean during training |" + (" last-10 success |" if mujoco else "")
+            + " active share |" + (" ends on its back (share of seeds) |" if mujoco else "")]
+    head.append("|" + "---|" * (11 if section == "mujoco" else 9))
     for r in df.itertuples():
         def fmt(v: float) -> str:
             return "-" if v is None or not np.isfinite(v) else f"{v:.2f}"
@@ -74,6 +88,8 @@ def scores_markdown(df: pd.DataFrame, section: str) -> str:
         if section == "mujoco":
             line += f" {fmt(r.success)} |"
         line += f" {_share(r.active_share)} |"
+        if section == "mujoco":
+            line += f" {fmt(r.on_back)} |"
         head.append(line)
     return "\n".join(head)
 

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from divrepro.activity import cell_activity
 from divrepro.report.claims import (
     gridworld_cells,
     readings,
@@ -81,38 +82,78 @@ def gridworld_claims(runs: list[Run]) -> list[Claim]:
     return out
 
 
-def section_claims(runs: list[Run]) -> list[Claim]:
-    """The MuJoCo and Atari claims, stated with the budget they ran at. Their runs carry no
-    diversity diagnostics yet, so no verdict on the method is drawn from them."""
+# Sec. 4.4's sparse tasks at the paper's budget (Fig. 5's x-axes); the statistic is the last-ten
+# success rate, the paper's "succeed" on these tasks
+MUJOCO_SPARSE = {"SparseHalfCheetah": 200_000, "SparseReacher": 100_000}
+DIV_DDPG = {"ddpg-div-linear": "Div-DDPG (Linear)", "ddpg-div-dis": "Div-DDPG (Dis)"}
+DDPG_BASELINES = {"ddpg-ou": "DDPG with OU noise", "ddpg-param": "DDPG with parameter noise"}
+
+
+def mujoco_claims(runs: list[Run]) -> list[Claim]:
+    """Each Div-DDPG variant against each baseline on the sparse tasks at the paper's budget,
+    pooled over the tasks with runs of both whose Div cell was active (stratified bootstrap CI
+    of the last-ten success difference, and the permutation p)."""
+    cells: dict[tuple[str, str], list[Run]] = {}
+    for r in runs:
+        task = r.spec["env"].get("task")
+        if r.section == "mujoco" and int(r.result.get("steps", 0)) == MUJOCO_SPARSE.get(task):
+            cells.setdefault((task, r.method), []).append(r)
     out = []
-    for section, claim, paper_steps in (
-            ("mujoco", "Div-DDPG outperforms DDPG with OU or parameter noise on sparse tasks",
-             {"SparseHalfCheetah": 200_000, "SparseReacher": 100_000}),
-            ("atari", "Div-A2C / Div-DQN discover Freeway's reward faster than the baselines",
-             {"Freeway": 10_000_000})):
-        key = "task" if section == "mujoco" else "game"
-        mine = [r for r in runs if r.section == section and r.spec["env"][key] in paper_steps]
-        if not mine:
-            continue
-        names = sorted({str(r.spec["env"][key]) for r in mine})
-        steps = sorted({int(r.result.get("steps", 0)) for r in mine})
-        seeds = sorted({r.seed for r in mine})
-        share = min(max(int(r.result.get("steps", 0)) for r in mine
-                        if r.spec["env"][key] == n) / paper_steps.get(n, np.inf) for n in names)
-        budget = f"{', '.join(f'{s:,}' for s in steps)} steps per run"
-        reasons = ["no diversity diagnostics in these runs"]
-        if share < 1:
-            budget += f" ({share:.0%} of the paper's)"
-            reasons.insert(0, f"{share:.0%} of the paper's budget")
-        out.append(Claim(section, claim, f"final scores: tables/{section}_scores.md",
-                         "not a test: " + "; ".join(reasons), budget,
-                         f"{len(seeds)} ({', '.join(names)})",
-                         "not logged (REPRODUCE.md)"))
+    for div, div_label in DIV_DDPG.items():
+        for base, base_label in DDPG_BASELINES.items():
+            tasks = sorted(t for t in MUJOCO_SPARSE if (t, div) in cells and (t, base) in cells)
+            if not tasks:
+                continue
+            strata, notes = [], []
+            for t in tasks:
+                share, active = cell_activity([r.active_share for r in cells[(t, div)]])
+                notes.append(f"{t} " + ("no diagnostics" if share is None
+                                        else f"{share:.2f}" + ("" if active else " (inactive)")))
+                if active:
+                    strata.append(tuple(np.array([float(r.result.get("last10_success") or 0.0)
+                                                  for r in cells[(t, m)]]) for m in (div, base)))
+            n = min(len(cells[(t, m)]) for t in tasks for m in (div, base))
+            claim = f"{div_label} succeeds more often than {base_label} on the sparse tasks"
+            budget = ", ".join(f"{t} {MUJOCO_SPARSE[t]:,}" for t in tasks) + " steps per seed"
+            evidence = "active share " + "; ".join(notes)
+            if not strata:
+                out.append(Claim("mujoco", claim, "-", "not a test: the diversity term was "
+                                 "inactive or not logged", budget, f"{n} per cell", evidence))
+                continue
+            est, lo, hi = stratified_diff_ci(strata)
+            p = stratified_permutation_p(strata)
+            stat = (f"last-10 success, {div_label} minus baseline: {est:+.2f} "
+                    f"(95% CI {lo:+.2f}, {hi:+.2f}), one-sided p = {p:.3f}")
+            out.append(Claim("mujoco", claim, stat, verdict_of_interval(lo, hi), budget,
+                             f"{n} per cell", evidence))
     return out
 
 
+def atari_claims(runs: list[Run]) -> list[Claim]:
+    """The Freeway claim, stated with the budget it ran at. These runs carry no diversity
+    diagnostics, so no verdict on the method is drawn from them."""
+    claim, paper_steps = ("Div-A2C / Div-DQN discover Freeway's reward faster than the "
+                          "baselines"), {"Freeway": 10_000_000}
+    mine = [r for r in runs if r.section == "atari" and r.spec["env"]["game"] in paper_steps]
+    if not mine:
+        return []
+    names = sorted({str(r.spec["env"]["game"]) for r in mine})
+    steps = sorted({int(r.result.get("steps", 0)) for r in mine})
+    seeds = sorted({r.seed for r in mine})
+    share = min(max(int(r.result.get("steps", 0)) for r in mine
+                    if r.spec["env"]["game"] == n) / paper_steps[n] for n in names)
+    budget = f"{', '.join(f'{s:,}' for s in steps)} steps per run"
+    reasons = ["no diversity diagnostics in these runs"]
+    if share < 1:
+        budget += f" ({share:.0%} of the paper's)"
+        reasons.insert(0, f"{share:.0%} of the paper's budget")
+    return [Claim("atari", claim, "final scores: tables/atari_scores.md",
+                  "not a test: " + "; ".join(reasons), budget,
+                  f"{len(seeds)} ({', '.join(names)})", "not logged (REPRODUCE.md)")]
+
+
 def summary_claims(runs: list[Run]) -> list[Claim]:
-    return gridworld_claims(runs) + section_claims(runs)
+    return gridworld_claims(runs) + mujoco_claims(runs) + atari_claims(runs)
 
 
 def summary_markdown(claims: list[Claim]) -> str:

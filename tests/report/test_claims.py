@@ -107,4 +107,49 @@ def test_mujoco_scores_give_div_cells_their_median_active_share():
     assert np.isnan(df.loc["ddpg-ou", "active_share"])
     md = scores_markdown(final_scores(runs, "mujoco"), "mujoco")
     assert "| 1.00 |" in md and "0.00 (inactive: not a test) |" in md
-    assert md.splitlines()[-1].endswith("| - |")  # OU noise, the baseline
+    assert md.splitlines()[-1].endswith("| - | - |")  # OU: no active share, no torso log
+
+
+def _ddpg_run(task: str, method: str, seed: int, steps: int, success: float = 0.0,
+              grad_share: float | None = None, on_back: float | None = None) -> Run:
+    progress = pd.DataFrame({"step": np.arange(1, 11) * steps // 10, "return": np.ones(10)})
+    if grad_share is not None:
+        progress["updates"], progress["grad_share"] = 100, grad_share
+        progress["alpha_floor_share"] = 0.0
+    if on_back is not None:
+        progress["on_back_share"] = on_back
+    spec = {"section": "mujoco", "env": {"task": task}, "method": method, "seed": seed}
+    return Run(Path("."), spec, progress,
+               {"steps": steps, "last10_return": 1.0, "last10_success": success})
+
+
+def test_mujoco_scores_keep_budgets_apart_and_count_seeds_ending_on_their_back():
+    """Two 1M seeds (one ends on its back) and one 20K seed of one cell: two rows."""
+    from divrepro.report.scores import final_scores
+
+    runs = [_ddpg_run("HalfCheetah", "ddpg-ou", 0, 1_000_000, on_back=0.9),
+            _ddpg_run("HalfCheetah", "ddpg-ou", 1, 1_000_000, on_back=0.1),
+            _ddpg_run("HalfCheetah", "ddpg-ou", 0, 20_000)]
+    df = final_scores(runs, "mujoco").set_index("steps")
+    assert list(df["seeds"]) == [1, 2]
+    assert df.loc[1_000_000, "on_back"] == 0.5 and np.isnan(df.loc[20_000, "on_back"])
+
+
+def test_mujoco_claims_pool_active_sparse_cells_at_the_paper_budget():
+    """SparseReacher at 100K: Div-Dis (active) succeeds in 3 of 3 seeds, OU in 0 of 3:
+    supported; Div-Linear inactive: no verdict; a 50K run is not at the paper's budget."""
+    from divrepro.report.summary import mujoco_claims
+
+    runs = ([_ddpg_run("SparseReacher", "ddpg-div-dis", k, 100_000, 1.0, 0.5) for k in range(3)]
+            + [_ddpg_run("SparseReacher", "ddpg-div-linear", k, 100_000, 1.0, 0.001)
+               for k in range(3)]
+            + [_ddpg_run("SparseReacher", "ddpg-ou", k, 100_000, 0.0) for k in range(3)]
+            + [_ddpg_run("SparseReacher", "ddpg-param", k, 50_000, 0.0) for k in range(3)])
+    claims = {c.claim: c for c in mujoco_claims(runs)}
+    assert len(claims) == 2  # parameter noise has no run at the paper's budget
+    dis = claims["Div-DDPG (Dis) succeeds more often than DDPG with OU noise on the sparse tasks"]
+    assert dis.verdict == "supported" and "+1.00" in dis.statistic
+    assert "SparseReacher 1.00" in dis.evidence
+    lin = claims["Div-DDPG (Linear) succeeds more often than DDPG with OU noise on the sparse "
+                 "tasks"]
+    assert lin.verdict.startswith("not a test") and "(inactive)" in lin.evidence

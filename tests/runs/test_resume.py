@@ -211,3 +211,20 @@ def test_ddpg_resume_is_bit_identical(method):
         for key, xs in getattr(a, opt).state_dict().items():
             for x, y in zip(xs, getattr(b, opt).state_dict()[key]):
                 assert torch.equal(x, y), (opt, key)
+
+
+def test_ddpg_resume_mid_episode_keeps_the_torso_log():
+    """A half-cheetah resumed mid-episode logs the same torso pitch and on-its-back share: the
+    episode's count of steps on its back is part of the checkpoint."""
+    import gymnasium as gym
+
+    from divrepro.algos.ddpg import DDPGConfig
+    from divrepro.algos.ddpg_trainer import DDPGTrainer
+
+    cfg = DDPGConfig(method="ddpg-ou", total_steps=160, learning_starts=40, ou_sigma=2.0)
+
+    def make():  # 40-step episodes, so four rows; strong noise tips the torso over sometimes
+        return DDPGTrainer(cfg, lambda: gym.make("HalfCheetah-v5", max_episode_steps=40), [0, 1])
+
+    whole, _ = _split_merge_resume(make, 57)
+    assert all(r["torso_pitch"] is not None for rows in whole.rows for r in rows)
