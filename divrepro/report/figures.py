@@ -203,18 +203,19 @@ def panel_grid(n: int, panel_size: tuple[float, float], max_cols: int = 4
 
 
 def mujoco_curves(runs: list[Run], out_dir: Path, points: int = 100) -> list[Path]:
-    """Fig. 5 layout: one panel per task, median and IQR over seeds of the last-10 return."""
-    groups: dict[str, dict[str, list[Run]]] = {}
+    """Fig. 5 layout: one panel per task and budget (a short run and a paper-budget run of a
+    task are not pooled), median and IQR over seeds of the last-10 return."""
+    groups: dict[tuple[str, int], dict[str, list[Run]]] = {}
     for run in runs:
         if run.section == "mujoco":
-            groups.setdefault(run.spec["env"]["task"], {}).setdefault(run.method, []).append(run)
+            key = (run.spec["env"]["task"], int(run.result.get("steps", 0)))
+            groups.setdefault(key, {}).setdefault(run.method, []).append(run)
     if not groups:
         return []
-    tasks = sorted(groups)
-    fig, axes = panel_grid(len(tasks), (4.5, 3.4))
-    for ax, task in zip(axes, tasks):
-        _median_iqr_panel(ax, groups[task], DDPG_COLORS, points=points)
-        budget = max(int(r.result.get("steps", 0)) for rs in groups[task].values() for r in rs)
+    panels = sorted(groups)
+    fig, axes = panel_grid(len(panels), (4.5, 3.4))
+    for ax, (task, budget) in zip(axes, panels):
+        _median_iqr_panel(ax, groups[(task, budget)], DDPG_COLORS, points=points)
         ax.set_title(f"{task} ({budget:,} steps per seed)", fontsize=10)
         ax.set_xlabel("env steps")
         ax.set_ylabel("last-10-episode return")
