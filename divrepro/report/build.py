@@ -109,7 +109,9 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True) -> 
         images += (figures.heatmaps(part, figs_dir, suffix)
                    + figures.learning_curves(part, figs_dir, suffix=suffix)
                    + figures.diversity_evidence(part, figs_dir, suffix=suffix))
-    images += figures.mujoco_curves(runs, figs_dir) + figures.atari_curves(runs, figs_dir)
+    images += (figures.mujoco_curves(runs, figs_dir)
+               + figures.mujoco_curves(runs, figs_dir, y="on_back_share")
+               + figures.atari_curves(runs, figs_dir))
     written += images
 
     summary = summary_claims(runs)

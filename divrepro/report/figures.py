@@ -173,8 +173,8 @@ ATARI_COLORS = {"dqn": "tab:blue", "noisy-dqn": "tab:orange", "curiosity-dqn": "
 
 
 def _median_iqr_panel(ax: plt.Axes, by_method: dict[str, list[Run]], colors: dict[str, str],
-                      x: str = "step", points: int = 100) -> None:
-    """Median and IQR over seeds of the running last-10-episode return against ``x``."""
+                      x: str = "step", points: int = 100, y: str = "return") -> None:
+    """Median and IQR over seeds of the running last-10-episode mean of ``y`` against ``x``."""
     for m in [m for m in colors if m in by_method]:
         seeds = [r for r in by_method[m] if len(r.progress)]
         if not seeds:
@@ -183,7 +183,7 @@ def _median_iqr_panel(ax: plt.Axes, by_method: dict[str, list[Run]], colors: dic
         total = max(int(r.result.get("steps", r.progress["step"].max())) for r in seeds) * scale
         grid = np.linspace(0, total, points)
         curves = np.stack([curve_on_grid(r.progress[x].to_numpy(),
-                           running_last_k_mean(r.progress["return"].to_numpy()), grid)
+                           running_last_k_mean(r.progress[y].to_numpy(float)), grid)
                            for r in seeds])
         med, lo, hi = median_iqr(curves)
         ax.plot(grid, med, color=colors[m], label=f"{METHOD_LABELS.get(m, m)} (n={len(seeds)})")
@@ -202,12 +202,15 @@ def panel_grid(n: int, panel_size: tuple[float, float], max_cols: int = 4
     return fig, list(axes.flat[:n])
 
 
-def mujoco_curves(runs: list[Run], out_dir: Path, points: int = 100) -> list[Path]:
+def mujoco_curves(runs: list[Run], out_dir: Path, points: int = 100, y: str = "return"
+                  ) -> list[Path]:
     """Fig. 5 layout: one panel per task and budget (a short run and a paper-budget run of a
-    task are not pooled), median and IQR over seeds of the last-10 return."""
+    task are not pooled), median and IQR over seeds of the last-10 return; with ``y`` =
+    "on_back_share", the half-cheetah panels of the share of steps on its back instead
+    (envs/posture.py)."""
     groups: dict[tuple[str, int], dict[str, list[Run]]] = {}
     for run in runs:
-        if run.section == "mujoco":
+        if run.section == "mujoco" and (y == "return" or _logged(run, y)):
             key = (run.spec["env"]["task"], int(run.result.get("steps", 0)))
             groups.setdefault(key, {}).setdefault(run.method, []).append(run)
     if not groups:
@@ -215,18 +218,24 @@ def mujoco_curves(runs: list[Run], out_dir: Path, points: int = 100) -> list[Pat
     panels = sorted(groups)
     fig, axes = panel_grid(len(panels), (4.5, 3.4))
     for ax, (task, budget) in zip(axes, panels):
-        _median_iqr_panel(ax, groups[(task, budget)], DDPG_COLORS, points=points)
+        _median_iqr_panel(ax, groups[(task, budget)], DDPG_COLORS, points=points, y=y)
         ax.set_title(f"{task} ({budget:,} steps per seed)", fontsize=10)
         ax.set_xlabel("env steps")
-        ax.set_ylabel("last-10-episode return")
+        ax.set_ylabel("last-10-episode " + ("return" if y == "return" else "share on its back"))
         ax.legend(fontsize=7)
-    fig.suptitle("MuJoCo (Fig. 5 tasks): median and IQR over seeds; each panel's budget in its "
-                 "title", fontsize=10)
+    what = "" if y == "return" else ", share of each episode's steps with the torso on its back"
+    fig.suptitle(f"MuJoCo (Fig. 5 tasks{what}): median and IQR over seeds; each panel's budget "
+                 "in its title", fontsize=10)
     fig.tight_layout()
-    path = out_dir / "mujoco_curves.png"
+    path = out_dir / ("mujoco_curves.png" if y == "return" else "mujoco_posture.png")
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return [path]
+
+
+def _logged(run: Run, column: str) -> bool:
+    """Whether ``run`` logged ``column`` (the posture columns: half-cheetahs, recent runs)."""
+    return column in run.progress and bool(run.progress[column].notna().any())
 
 
 def atari_curves(runs: list[Run], out_dir: Path, points: int = 100) -> list[Path]:

@@ -153,3 +153,14 @@ def test_mujoco_claims_pool_active_sparse_cells_at_the_paper_budget():
     lin = claims["Div-DDPG (Linear) succeeds more often than DDPG with OU noise on the sparse "
                  "tasks"]
     assert lin.verdict.startswith("not a test") and "(inactive)" in lin.evidence
+
+
+def test_posture_figure_only_from_runs_that_logged_the_torso(tmp_path):
+    from divrepro.report.figures import mujoco_curves
+
+    assert mujoco_curves([_ddpg_run("SparseReacher", "ddpg-ou", 0, 1_000)], tmp_path,
+                         y="on_back_share") == []
+    runs = [_ddpg_run("HalfCheetah", m, k, 1_000, on_back=0.5 * k)
+            for m in ("ddpg-ou", "ddpg-div-dis") for k in range(2)]
+    paths = mujoco_curves(runs, tmp_path, y="on_back_share")
+    assert [p.name for p in paths] == ["mujoco_posture.png"] and paths[0].stat().st_size > 0
