@@ -79,7 +79,8 @@ class DDPGTrainer(Trainer):
         self.ep_len += 1
         self.ep_hits |= reward > 0
         if self.torso:
-            self.ep_on_back += [on_back(torso_pitch(e)) for e in self.envs]
+            flipped = np.array([on_back(torso_pitch(e)) for e in self.envs])
+            self.ep_on_back += flipped & (self.ep_on_back >= 0)  # -1: not counted, stays so
         self.obs = next_obs
         if done.any():
             self._end_episodes(step, done)
@@ -119,8 +120,10 @@ class DDPGTrainer(Trainer):
         episode on its back; None off the half-cheetahs."""
         if not self.torso:
             return dict.fromkeys(POSTURE_COLUMNS)
+        counted = self.ep_on_back[k] >= 0  # see load_seed_state
         return {"torso_pitch": round(torso_pitch(self.envs[k]), 4),
-                "on_back_share": round(float(self.ep_on_back[k] / self.ep_len[k]), 4)}
+                "on_back_share": (round(float(self.ep_on_back[k] / self.ep_len[k]), 4)
+                                  if counted else None)}
 
     def shared_state(self) -> dict[str, Any]:
         L, replay = self.learner, self.replay.state()
@@ -170,8 +173,9 @@ class DDPGTrainer(Trainer):
         self.obs, self.ou = np.array(ps["obs"]), np.array(ps["ou"])
         self.ep_ret, self.ep_len = np.array(ps["ep_ret"]), np.array(ps["ep_len"])
         self.ep_hits, self.episodes = np.array(ps["ep_hits"]), np.array(ps["episodes"])
-        # checkpoints from before the posture columns have no count: the episode restarts at 0
-        self.ep_on_back = np.array(ps.get("ep_on_back", np.zeros(len(self.seeds), np.int64)))
+        # a checkpoint from before the posture columns has no count: the episode under way
+        # logs no share (-1) rather than one counted over part of its steps
+        self.ep_on_back = np.array(ps.get("ep_on_back", np.full(len(self.seeds), -1)))
 
     def close(self) -> None:
         for e in self.envs:

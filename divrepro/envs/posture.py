@@ -1,7 +1,7 @@
 """The half-cheetah's torso orientation: evidence for the paper's deceptive case (Sec. 4.4).
 
 The paper motivates Div-DDPG with HalfCheetah's local optimum, where the agent "flips on its
-back and wiggles". The torso's pitch is the model's ``rooty`` hinge, ``qpos[2]`` (radians,
+back and wiggles". The torso's pitch is the model's ``rooty`` hinge (``qpos[2]``; radians,
 0 upright, unbounded as it turns over); the torso is *on its back* when the pitch, wrapped to
 (-pi, pi], is more than pi/2 away from upright.
 """
@@ -28,7 +28,7 @@ def wrap_angle(angle: float) -> float:
 
 def torso_pitch(env: gym.Env) -> float:
     """The torso's pitch now, wrapped to (-pi, pi]; 0 is upright, +-pi upside down."""
-    return wrap_angle(float(env.unwrapped.data.qpos[2]))  # type: ignore[attr-defined]
+    return wrap_angle(float(env.unwrapped.data.joint("rooty").qpos[0]))  # type: ignore[attr-defined]
 
 
 def on_back(pitch: float) -> bool:

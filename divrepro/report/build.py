@@ -76,9 +76,10 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True) -> 
              "episodes with any reward (the sparse tasks); 'active share' is a Div cell's "
              "median share of exploration-phase updates with its diversity term active "
              "(REPRODUCE.md; '-' for a baseline or a run older than the diagnostics); "
-             "'ends on its back' is the share of a half-cheetah cell's seeds whose last "
-             "episode spent most of its steps with the torso upside down (the paper's "
-             "HalfCheetah local optimum; '-' elsewhere or for a run older than the log)."),
+             "'seeds ending on their back' counts a half-cheetah cell's seeds whose last ten "
+             "episodes spent, at the median, most of their steps with the torso upside down "
+             "(the paper's HalfCheetah local optimum), of the seeds that logged it ('-' "
+             "elsewhere or for runs older than the log)."),
             ("atari", "Atari final scores (Figs. 3 and 4 games)",
              "Mean over seeds of each seed's mean unclipped return over its last ten training "
              "episodes (full games, all lives); 'active share' as in the MuJoCo table.")):

@@ -182,9 +182,9 @@ def _median_iqr_panel(ax: plt.Axes, by_method: dict[str, list[Run]], colors: dic
         scale = 4 if x == "frames" else 1
         total = max(int(r.result.get("steps", r.progress["step"].max())) for r in seeds) * scale
         grid = np.linspace(0, total, points)
-        curves = np.stack([curve_on_grid(r.progress[x].to_numpy(),
-                           running_last_k_mean(r.progress[y].to_numpy(float)), grid)
-                           for r in seeds])
+        logged = [r.progress[r.progress[y].notna()] for r in seeds]  # rows that logged y
+        curves = np.stack([curve_on_grid(p[x].to_numpy(), running_last_k_mean(
+            p[y].to_numpy(float)), grid) for p in logged if len(p)])
         med, lo, hi = median_iqr(curves)
         ax.plot(grid, med, color=colors[m], label=f"{METHOD_LABELS.get(m, m)} (n={len(seeds)})")
         ax.fill_between(grid, lo, hi, color=colors[m], alpha=0.2)

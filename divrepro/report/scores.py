@@ -42,7 +42,7 @@ def final_scores(runs: list[Run], section: str) -> pd.DataFrame:
         mean=("last10", "mean"), sd=("last10", "std"), median=("last10", "median"),
         success=("success", "mean"), during=("during", "mean"),
         active_share=("active", _median_share),
-        on_back=("on_back", "mean")).reset_index()
+        on_back=("on_back", "sum"), on_back_logged=("on_back", "count")).reset_index()
     out["label"] = out["method"].map(lambda m: METHOD_LABELS.get(m, m))
     return out
 
@@ -54,13 +54,13 @@ def _median_share(shares: pd.Series) -> float:
 
 
 def _ends_on_back(run: Run) -> float | None:
-    """1.0 if the run's last episode spent most of its steps with the torso on its back (the
-    paper's HalfCheetah local optimum, envs/posture.py), 0.0 if not; None off the half-cheetahs
-    or for a run older than the posture columns."""
+    """1.0 if the run's last ten episodes spent, at the median, most of their steps with the
+    torso on its back (the paper's HalfCheetah local optimum, envs/posture.py), 0.0 if not;
+    None off the half-cheetahs or for a run older than the posture columns."""
     if not len(run.progress) or "on_back_share" not in run.progress:
         return None
-    last = run.progress["on_back_share"].iloc[-1]
-    return None if last != last else float(last > 0.5)
+    last = pd.to_numeric(run.progress["on_back_share"], errors="coerce").dropna().tail(10)
+    return None if last.empty else float(last.median() > 0.5)
 
 
 def _mean_during_training(run: Run) -> float | None:
@@ -77,7 +77,7 @@ def scores_markdown(df: pd.DataFrame, section: str) -> str:
     mujoco = section == "mujoco"
     head = [f"| {key} | method | seeds | steps/seed | mean last-10 return | sd | median |"
             " mean during training |" + (" last-10 success |" if mujoco else "")
-            + " active share |" + (" ends on its back (share of seeds) |" if mujoco else "")]
+            + " active share |" + (" seeds ending on their back |" if mujoco else "")]
     head.append("|" + "---|" * (11 if section == "mujoco" else 9))
     for r in df.itertuples():
         def fmt(v: float) -> str:
@@ -89,7 +89,8 @@ def scores_markdown(df: pd.DataFrame, section: str) -> str:
             line += f" {fmt(r.success)} |"
         line += f" {_share(r.active_share)} |"
         if section == "mujoco":
-            line += f" {fmt(r.on_back)} |"
+            line += (f" {int(r.on_back)} of {r.on_back_logged} |" if r.on_back_logged
+                     else " - |")
         head.append(line)
     return "\n".join(head)
 

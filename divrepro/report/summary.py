@@ -82,8 +82,9 @@ def gridworld_claims(runs: list[Run]) -> list[Claim]:
     return out
 
 
-# Sec. 4.4's sparse tasks at the paper's budget (Fig. 5's x-axes); the statistic is the last-ten
-# success rate, the paper's "succeed" on these tasks
+# Sec. 4.4's sparse tasks at the paper's budget (Fig. 5's x-axes, as sections/mujoco.py's
+# PAPER_STEPS, which the test of this module checks); the statistic is the last-ten success
+# rate, the paper's "succeed" on these tasks
 MUJOCO_SPARSE = {"SparseHalfCheetah": 200_000, "SparseReacher": 100_000}
 DIV_DDPG = {"ddpg-div-linear": "Div-DDPG (Linear)", "ddpg-div-dis": "Div-DDPG (Dis)"}
 DDPG_BASELINES = {"ddpg-ou": "DDPG with OU noise", "ddpg-param": "DDPG with parameter noise"}
@@ -104,17 +105,18 @@ def mujoco_claims(runs: list[Run]) -> list[Claim]:
             tasks = sorted(t for t in MUJOCO_SPARSE if (t, div) in cells and (t, base) in cells)
             if not tasks:
                 continue
-            strata, notes = [], []
+            strata, tested, notes = [], [], []
             for t in tasks:
                 share, active = cell_activity([r.active_share for r in cells[(t, div)]])
                 notes.append(f"{t} " + ("no diagnostics" if share is None
                                         else f"{share:.2f}" + ("" if active else " (inactive)")))
                 if active:
-                    strata.append(tuple(np.array([float(r.result.get("last10_success") or 0.0)
-                                                  for r in cells[(t, m)]]) for m in (div, base)))
-            n = min(len(cells[(t, m)]) for t in tasks for m in (div, base))
+                    tested.append(t)
+                    strata.append(tuple(_successes(cells[(t, m)]) for m in (div, base)))
+            shown = tested or tasks  # what the verdict rests on; every task when none is active
+            n = min(len(cells[(t, m)]) for t in shown for m in (div, base))
             claim = f"{div_label} succeeds more often than {base_label} on the sparse tasks"
-            budget = ", ".join(f"{t} {MUJOCO_SPARSE[t]:,}" for t in tasks) + " steps per seed"
+            budget = ", ".join(f"{t} {MUJOCO_SPARSE[t]:,}" for t in shown) + " steps per seed"
             evidence = "active share " + "; ".join(notes)
             if not strata:
                 out.append(Claim("mujoco", claim, "-", "not a test: the diversity term was "
@@ -127,6 +129,14 @@ def mujoco_claims(runs: list[Run]) -> list[Claim]:
             out.append(Claim("mujoco", claim, stat, verdict_of_interval(lo, hi), budget,
                              f"{n} per cell", evidence))
     return out
+
+
+def _successes(runs: list[Run]) -> np.ndarray:
+    """The runs' last-ten success rates (n,); a run without one is an error, not a failure."""
+    values = [r.result.get("last10_success") for r in runs]
+    if any(v is None for v in values):
+        raise ValueError("a sparse MuJoCo run has no last10_success in its result.json")
+    return np.array(values, dtype=np.float64)
 
 
 def atari_claims(runs: list[Run]) -> list[Claim]:

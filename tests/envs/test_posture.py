@@ -24,18 +24,20 @@ def test_on_back_is_more_than_a_quarter_turn_from_upright(pitch, back):
 
 
 @pytest.mark.parametrize("env_id", ["HalfCheetah-v5", "divrepro/SparseHalfCheetah-v0"])
-def test_the_cheetahs_torso_pitch_reads_rooty(env_id):
-    """Set the rooty hinge (qpos[2]) by hand: upright reads 0, a full turn plus 3 reads 3."""
+@pytest.mark.parametrize("rooty, pitch", [(0.3, 0.3), (2 * np.pi + 3.0, 3.0), (-2.0, -2.0)])
+def test_the_cheetahs_pitch_turns_its_torso_upside_down(env_id, rooty, pitch):
+    """Set the rooty hinge by hand: the pitch reads it wrapped, and "on its back" is exactly
+    the torso's own z-axis pointing down in the world (MuJoCo's xmat, not our index)."""
     env = gym.make(env_id)
     env.reset(seed=0)
     assert has_torso(env)
     model = env.unwrapped
     qpos, qvel = model.init_qpos.copy(), model.init_qvel.copy()
+    qpos[model.model.joint("rooty").qposadr[0]] = rooty
     model.set_state(qpos, qvel)
-    assert torso_pitch(env) == 0.0 and not on_back(torso_pitch(env))
-    qpos[2] = 2 * np.pi + 3.0
-    model.set_state(qpos, qvel)
-    assert torso_pitch(env) == pytest.approx(3.0) and on_back(torso_pitch(env))
+    assert torso_pitch(env) == pytest.approx(pitch)
+    torso_up_z = model.data.body("torso").xmat[8]  # world z of the torso's z-axis
+    assert on_back(torso_pitch(env)) is bool(torso_up_z < 0)
 
 
 def test_other_tasks_have_no_torso_columns():

@@ -125,14 +125,17 @@ def _ddpg_run(task: str, method: str, seed: int, steps: int, success: float = 0.
 
 def test_mujoco_scores_keep_budgets_apart_and_count_seeds_ending_on_their_back():
     """Two 1M seeds (one ends on its back) and one 20K seed of one cell: two rows."""
-    from divrepro.report.scores import final_scores
+    from divrepro.report.scores import final_scores, scores_markdown
 
     runs = [_ddpg_run("HalfCheetah", "ddpg-ou", 0, 1_000_000, on_back=0.9),
             _ddpg_run("HalfCheetah", "ddpg-ou", 1, 1_000_000, on_back=0.1),
             _ddpg_run("HalfCheetah", "ddpg-ou", 0, 20_000)]
     df = final_scores(runs, "mujoco").set_index("steps")
     assert list(df["seeds"]) == [1, 2]
-    assert df.loc[1_000_000, "on_back"] == 0.5 and np.isnan(df.loc[20_000, "on_back"])
+    assert (df.loc[1_000_000, "on_back"], df.loc[1_000_000, "on_back_logged"]) == (1, 2)
+    assert df.loc[20_000, "on_back_logged"] == 0
+    md = scores_markdown(final_scores(runs, "mujoco"), "mujoco")
+    assert md.splitlines()[-2].endswith("| - |") and md.splitlines()[-1].endswith("| 1 of 2 |")
 
 
 def test_mujoco_claims_pool_active_sparse_cells_at_the_paper_budget():
@@ -150,6 +153,10 @@ def test_mujoco_claims_pool_active_sparse_cells_at_the_paper_budget():
     dis = claims["Div-DDPG (Dis) succeeds more often than DDPG with OU noise on the sparse tasks"]
     assert dis.verdict == "supported" and "+1.00" in dis.statistic
     assert "SparseReacher 1.00" in dis.evidence
+    from divrepro.report.summary import MUJOCO_SPARSE
+    from divrepro.sections.mujoco import PAPER_STEPS
+
+    assert MUJOCO_SPARSE == PAPER_STEPS  # the claim's budgets are the section's
     lin = claims["Div-DDPG (Linear) succeeds more often than DDPG with OU noise on the sparse "
                  "tasks"]
     assert lin.verdict.startswith("not a test") and "(inactive)" in lin.evidence

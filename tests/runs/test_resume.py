@@ -223,8 +223,23 @@ def test_ddpg_resume_mid_episode_keeps_the_torso_log():
 
     cfg = DDPGConfig(method="ddpg-ou", total_steps=160, learning_starts=40, ou_sigma=2.0)
 
-    def make():  # 40-step episodes, so four rows; strong noise tips the torso over sometimes
-        return DDPGTrainer(cfg, lambda: gym.make("HalfCheetah-v5", max_episode_steps=40), [0, 1])
+    class OnItsBack(gym.Wrapper):
+        """Each episode starts upside down, so the count of steps on its back is not 0."""
+
+        def reset(self, **kwargs):
+            obs, info = self.env.reset(**kwargs)
+            cheetah = self.env.unwrapped
+            qpos = cheetah.data.qpos.copy()
+            qpos[2] += np.pi
+            cheetah.set_state(qpos, cheetah.data.qvel.copy())
+            return cheetah._get_obs(), info
+
+    def make():  # 40-step episodes, so four rows
+        return DDPGTrainer(cfg, lambda: OnItsBack(gym.make("HalfCheetah-v5", max_episode_steps=40)),
+                           [0, 1])
 
     whole, _ = _split_merge_resume(make, 57)
     assert all(r["torso_pitch"] is not None for rows in whole.rows for r in rows)
+    # the episode the split falls in (steps 41-80) must have spent steps on its back, or the
+    # checkpointed count would go untested
+    assert any(rows[1]["on_back_share"] > 0 for rows in whole.rows)
