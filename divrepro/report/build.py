@@ -79,7 +79,9 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True) -> 
              "'seeds ending on their back' counts a half-cheetah cell's seeds whose last ten "
              "episodes spent, at the median, most of their steps with the torso upside down "
              "(the paper's HalfCheetah local optimum), of the seeds that logged it ('-' "
-             "elsewhere or for runs older than the log)."),
+             "elsewhere or for runs older than the log); 'seeds finding the reward' counts "
+             "a sparse cell's seeds with any rewarded episode, and gives the median over them "
+             "of the env step at the end of the first one."),
             ("atari", "Atari final scores (Figs. 3 and 4 games)",
              "Mean over seeds of each seed's mean unclipped return over its last ten training "
              "episodes (full games, all lives); 'active share' as in the MuJoCo table.")):

@@ -32,7 +32,9 @@ def final_scores(runs: list[Run], section: str) -> pd.DataFrame:
                                  if str(run.spec["env"][key]).startswith("Sparse") else None),
                      # None for a baseline, or a run older than the diagnostics
                      "active": run.active_share,
-                     "on_back": _ends_on_back(run)})
+                     "on_back": _ends_on_back(run),
+                     "sparse": str(run.spec["env"][key]).startswith("Sparse"),
+                     "first_reward": _first_reward_step(run)})
     if not rows:
         return pd.DataFrame()
     df = pd.DataFrame(rows)
@@ -42,7 +44,9 @@ def final_scores(runs: list[Run], section: str) -> pd.DataFrame:
         mean=("last10", "mean"), sd=("last10", "std"), median=("last10", "median"),
         success=("success", "mean"), during=("during", "mean"),
         active_share=("active", _median_share),
-        on_back=("on_back", "sum"), on_back_logged=("on_back", "count")).reset_index()
+        on_back=("on_back", "sum"), on_back_logged=("on_back", "count"),
+        sparse=("sparse", "all"), found=("first_reward", "count"),
+        first_reward=("first_reward", "median")).reset_index()
     out["label"] = out["method"].map(lambda m: METHOD_LABELS.get(m, m))
     return out
 
@@ -51,6 +55,13 @@ def _median_share(shares: pd.Series) -> float:
     """A cell's active share: the median over its seeds that logged diagnostics (NaN if none)."""
     median, _ = cell_activity([float(x) for x in shares if x is not None and x == x])
     return np.nan if median is None else median
+
+
+def _first_reward_step(run: Run) -> float | None:
+    """The env step at the end of the run's first episode with any reward (NaN if none): when
+    a sparse task's reward was first discovered."""
+    found = run.progress.loc[run.progress["return"] > 0, "step"] if len(run.progress) else []
+    return float(found.iloc[0]) if len(found) else np.nan
 
 
 def _ends_on_back(run: Run) -> float | None:
@@ -77,8 +88,9 @@ def scores_markdown(df: pd.DataFrame, section: str) -> str:
     mujoco = section == "mujoco"
     head = [f"| {key} | method | seeds | steps/seed | mean last-10 return | sd | median |"
             " mean during training |" + (" last-10 success |" if mujoco else "")
-            + " active share |" + (" seeds ending on their back |" if mujoco else "")]
-    head.append("|" + "---|" * (11 if section == "mujoco" else 9))
+            + " active share |" + (" seeds ending on their back | seeds finding the reward"
+                                     " (median step of the first) |" if mujoco else "")]
+    head.append("|" + "---|" * (12 if section == "mujoco" else 9))
     for r in df.itertuples():
         def fmt(v: float) -> str:
             return "-" if v is None or not np.isfinite(v) else f"{v:.2f}"
@@ -91,8 +103,14 @@ def scores_markdown(df: pd.DataFrame, section: str) -> str:
         if section == "mujoco":
             line += (f" {int(r.on_back)} of {r.on_back_logged} |" if r.on_back_logged
                      else " - |")
+            line += f" {_found(r.found, r.seeds, r.first_reward)} |" if r.sparse else " - |"
         head.append(line)
     return "\n".join(head)
+
+
+def _found(found: int, seeds: int, first: float) -> str:
+    """'k of n (step)' for a sparse cell: seeds that found the reward, their median first step."""
+    return f"{found} of {seeds}" + (f" ({first:,.0f})" if found else "")
 
 
 def _share(share: float) -> str:

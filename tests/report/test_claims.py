@@ -107,7 +107,8 @@ def test_mujoco_scores_give_div_cells_their_median_active_share():
     assert np.isnan(df.loc["ddpg-ou", "active_share"])
     md = scores_markdown(final_scores(runs, "mujoco"), "mujoco")
     assert "| 1.00 |" in md and "0.00 (inactive: not a test) |" in md
-    assert md.splitlines()[-1].endswith("| - | - |")  # OU: no active share, no torso log
+    assert md.splitlines()[-1].endswith("| - | - | 1 of 1 (100) |")  # OU: no active share,
+    # no torso log; its first episode (ending at step 100) already had a reward
 
 
 def _ddpg_run(task: str, method: str, seed: int, steps: int, success: float = 0.0,
@@ -135,7 +136,20 @@ def test_mujoco_scores_keep_budgets_apart_and_count_seeds_ending_on_their_back()
     assert (df.loc[1_000_000, "on_back"], df.loc[1_000_000, "on_back_logged"]) == (1, 2)
     assert df.loc[20_000, "on_back_logged"] == 0
     md = scores_markdown(final_scores(runs, "mujoco"), "mujoco")
-    assert md.splitlines()[-2].endswith("| - |") and md.splitlines()[-1].endswith("| 1 of 2 |")
+    assert md.splitlines()[-2].endswith("| - | - |")
+    assert md.splitlines()[-1].endswith("| 1 of 2 | - |")  # a dense task: no reward search
+
+
+def test_first_reward_step_on_a_sparse_task_by_hand():
+    from divrepro.report.scores import final_scores, scores_markdown
+
+    runs = [_ddpg_run("SparseReacher", "ddpg-ou", k, 1_000) for k in range(3)]
+    runs[0].progress["return"] = [0, 0, 3, 0, 1, 0, 0, 0, 0, 0]  # first reward ends at 300
+    runs[1].progress["return"] = [0, 0, 0, 0, 0, 0, 0, 2, 0, 0]  # at 800
+    runs[2].progress["return"] = 0.0  # never
+    df = final_scores(runs, "mujoco")
+    assert (df.loc[0, "found"], df.loc[0, "first_reward"]) == (2, 550.0)
+    assert scores_markdown(df, "mujoco").endswith("| 2 of 3 (550) |")
 
 
 def test_mujoco_claims_pool_active_sparse_cells_at_the_paper_budget():
