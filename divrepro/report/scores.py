@@ -34,7 +34,9 @@ def final_scores(runs: list[Run], section: str) -> pd.DataFrame:
                      "active": run.active_share,
                      "on_back": _ends_on_back(run),
                      "sparse": str(run.spec["env"][key]).startswith("Sparse"),
-                     "first_reward": _first_reward_step(run)})
+                     "first_reward": (_first_reward_step(run)
+                                      if str(run.spec["env"][key]).startswith("Sparse")
+                                      else np.nan)})
     if not rows:
         return pd.DataFrame()
     df = pd.DataFrame(rows)
@@ -48,6 +50,9 @@ def final_scores(runs: list[Run], section: str) -> pd.DataFrame:
         sparse=("sparse", "all"), found=("first_reward", "count"),
         first_reward=("first_reward", "median")).reset_index()
     out["label"] = out["method"].map(lambda m: METHOD_LABELS.get(m, m))
+    out.insert(2, "seeds", out.pop("seeds"))  # seeds before steps, as the tables always had
+    if section != "mujoco":  # the torso and the sparse-task reward search are MuJoCo's
+        out = out.drop(columns=["on_back", "on_back_logged", "sparse", "found", "first_reward"])
     return out
 
 
