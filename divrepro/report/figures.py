@@ -223,9 +223,9 @@ def mujoco_curves(runs: list[Run], out_dir: Path, points: int = 100, y: str = "r
         ax.set_xlabel("env steps")
         ax.set_ylabel("last-10-episode " + ("return" if y == "return" else "share on its back"))
         ax.legend(fontsize=7)
-    what = "" if y == "return" else ", share of each episode's steps with the torso on its back"
-    fig.suptitle(f"MuJoCo (Fig. 5 tasks{what}): median and IQR over seeds; each panel's budget "
-                 "in its title", fontsize=10)
+    fig.suptitle("MuJoCo (Fig. 5 tasks): median and IQR over seeds; each panel's budget in its "
+                 "title" if y == "return" else "Half-cheetah runs: each episode's share of steps "
+                 "with the torso\non its back (median and IQR over seeds)", fontsize=10)
     fig.tight_layout()
     path = out_dir / ("mujoco_curves.png" if y == "return" else "mujoco_posture.png")
     fig.savefig(path, dpi=110)
