@@ -22,6 +22,9 @@ TABLE1: dict[tuple[str, int, str], float] = {
     ("sparse", 200, "div-dqn"): 1.000,
 }
 
+# Sec. 4.4's sparse tasks: budgets read off Fig. 5's x-axes (the text gives none).
+MUJOCO_SPARSE_STEPS: dict[str, int] = {"SparseHalfCheetah": 200_000, "SparseReacher": 100_000}
+
 METHOD_LABELS = {
     "dqn": "Vanilla-DQN",
     "noisy-dqn": "Noisy-DQN",

@@ -22,21 +22,19 @@ def final_scores(runs: list[Run], section: str) -> pd.DataFrame:
     for run in runs:
         if run.section != section:
             continue
+        sparse = str(run.spec["env"][key]).startswith("Sparse")
         rows.append({key: run.spec["env"][key], "method": run.method, "seed": run.seed,
                      "steps": int(run.result.get("steps", 0)),
                      "episodes": int(run.result.get("episodes", 0)),
                      "last10": run.result.get("last10_return"),
                      "during": _mean_during_training(run),
                      # "any reward in the episode" only means success on the sparse tasks
-                     "success": (run.result.get("last10_success")
-                                 if str(run.spec["env"][key]).startswith("Sparse") else None),
+                     "success": run.result.get("last10_success") if sparse else None,
                      # None for a baseline, or a run older than the diagnostics
                      "active": run.active_share,
                      "on_back": _ends_on_back(run),
-                     "sparse": str(run.spec["env"][key]).startswith("Sparse"),
-                     "first_reward": (_first_reward_step(run)
-                                      if str(run.spec["env"][key]).startswith("Sparse")
-                                      else np.nan)})
+                     "sparse": sparse,
+                     "first_reward": _first_reward_step(run) if sparse else np.nan})
     if not rows:
         return pd.DataFrame()
     df = pd.DataFrame(rows)
@@ -62,7 +60,7 @@ def _median_share(shares: pd.Series) -> float:
     return np.nan if median is None else median
 
 
-def _first_reward_step(run: Run) -> float | None:
+def _first_reward_step(run: Run) -> float:
     """The env step at the end of the run's first episode with any reward (NaN if none): when
     a sparse task's reward was first discovered."""
     found = run.progress.loc[run.progress["return"] > 0, "step"] if len(run.progress) else []
@@ -95,17 +93,17 @@ def scores_markdown(df: pd.DataFrame, section: str) -> str:
             " mean during training |" + (" last-10 success |" if mujoco else "")
             + " active share |" + (" seeds ending on their back | seeds finding the reward"
                                      " (median step of the first) |" if mujoco else "")]
-    head.append("|" + "---|" * (12 if section == "mujoco" else 9))
+    head.append("|" + "---|" * (12 if mujoco else 9))
     for r in df.itertuples():
         def fmt(v: float) -> str:
             return "-" if v is None or not np.isfinite(v) else f"{v:.2f}"
 
         line = (f"| {getattr(r, key)} | {r.label} | {r.seeds} | {r.steps:,} | {fmt(r.mean)} | "
                 f"{fmt(r.sd)} | {fmt(r.median)} | {fmt(r.during)} |")
-        if section == "mujoco":
+        if mujoco:
             line += f" {fmt(r.success)} |"
         line += f" {_share(r.active_share)} |"
-        if section == "mujoco":
+        if mujoco:
             line += (f" {int(r.on_back)} of {r.on_back_logged} |" if r.on_back_logged
                      else " - |")
             line += f" {_found(r.found, r.seeds, r.first_reward)} |" if r.sparse else " - |"

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from divrepro.activity import cell_activity
+from divrepro.paper import MUJOCO_SPARSE_STEPS
 from divrepro.report.claims import (
     gridworld_cells,
     readings,
@@ -45,6 +46,21 @@ def verdict_of_interval(lo: float, hi: float) -> str:
     return "inconclusive"
 
 
+def pooled_claim(section: str, claim: str, strata: list[tuple[np.ndarray, np.ndarray]],
+                 what: str, digits: int, inactive: str, budget: str, seeds: str,
+                 evidence: str) -> Claim:
+    """The verdict on ``claim`` from the (Div, baseline) seed values of its active strata:
+    the stratified bootstrap CI of the difference and the permutation p; "not a test:
+    ``inactive``" when no stratum is left."""
+    if not strata:
+        return Claim(section, claim, "-", f"not a test: {inactive}", budget, seeds, evidence)
+    est, lo, hi = stratified_diff_ci(strata)
+    p = stratified_permutation_p(strata)
+    stat = (f"{what}: {est:+.{digits}f} (95% CI {lo:+.{digits}f}, {hi:+.{digits}f}), "
+            f"one-sided p = {p:.3f}")
+    return Claim(section, claim, stat, verdict_of_interval(lo, hi), budget, seeds, evidence)
+
+
 def gridworld_claims(runs: list[Run]) -> list[Claim]:
     """Each Sec. 4.2 claim under each input reading, pooled over the grid sizes with runs of
     both methods (stratified bootstrap CI and permutation p, activity.py's active cells only)."""
@@ -68,24 +84,15 @@ def gridworld_claims(runs: list[Run]) -> list[Claim]:
                             + (f" (median active share {np.median(shares):.2f})" if shares
                                else " (no diagnostics)"))
                 claim = f"{words.format(base=label)} ({reading} input)"
-                if not strata:
-                    out.append(Claim("gridworld", claim, "-",
-                                     "not a test: the diversity term was inactive", budget,
-                                     seeds, evidence))
-                    continue
-                est, lo, hi = stratified_diff_ci(strata)
-                p = stratified_permutation_p(strata)
-                stat = (f"Div-DQN minus {label}: {est:+.3f} (95% CI {lo:+.3f}, {hi:+.3f}), "
-                        f"one-sided p = {p:.3f}")
-                out.append(Claim("gridworld", claim, stat, verdict_of_interval(lo, hi), budget,
-                                 seeds, evidence))
+                out.append(pooled_claim("gridworld", claim, strata, f"Div-DQN minus {label}", 3,
+                                        "the diversity term was inactive", budget, seeds,
+                                        evidence))
     return out
 
 
-# Sec. 4.4's sparse tasks at the paper's budget (Fig. 5's x-axes, as sections/mujoco.py's
-# PAPER_STEPS, which the test of this module checks); the statistic is the last-ten success
-# rate, the paper's "succeed" on these tasks
-MUJOCO_SPARSE = {"SparseHalfCheetah": 200_000, "SparseReacher": 100_000}
+# Sec. 4.4's sparse tasks at the paper's budget; the statistic is the last-ten success rate,
+# the paper's "succeed" on these tasks
+MUJOCO_SPARSE = MUJOCO_SPARSE_STEPS
 DIV_DDPG = {"ddpg-div-linear": "Div-DDPG (Linear)", "ddpg-div-dis": "Div-DDPG (Dis)"}
 DDPG_BASELINES = {"ddpg-ou": "DDPG with OU noise", "ddpg-param": "DDPG with parameter noise"}
 
@@ -118,16 +125,10 @@ def mujoco_claims(runs: list[Run]) -> list[Claim]:
             claim = f"{div_label} succeeds more often than {base_label} on the sparse tasks"
             budget = ", ".join(f"{t} {MUJOCO_SPARSE[t]:,}" for t in shown) + " steps per seed"
             evidence = "active share " + "; ".join(notes)
-            if not strata:
-                out.append(Claim("mujoco", claim, "-", "not a test: the diversity term was "
-                                 "inactive or not logged", budget, f"{n} per cell", evidence))
-                continue
-            est, lo, hi = stratified_diff_ci(strata)
-            p = stratified_permutation_p(strata)
-            stat = (f"last-10 success, {div_label} minus baseline: {est:+.2f} "
-                    f"(95% CI {lo:+.2f}, {hi:+.2f}), one-sided p = {p:.3f}")
-            out.append(Claim("mujoco", claim, stat, verdict_of_interval(lo, hi), budget,
-                             f"{n} per cell", evidence))
+            out.append(pooled_claim("mujoco", claim, strata,
+                                    f"last-10 success, {div_label} minus baseline", 2,
+                                    "the diversity term was inactive or not logged", budget,
+                                    f"{n} per cell", evidence))
     return out
 
 

@@ -13,6 +13,7 @@ from divrepro import runs
 from divrepro.algos.ddpg import METHODS, DDPGConfig
 from divrepro.algos.ddpg_trainer import DDPGTrainer
 from divrepro.core.errors import UserError
+from divrepro.paper import MUJOCO_SPARSE_STEPS
 from divrepro.sections.base import Section, learning_starts_for
 from divrepro.sections.base import run_cell as run_section_cell
 
@@ -26,8 +27,8 @@ TASKS = {
     "SparseReacher": "divrepro/SparseReacher-v0",
     "SparseHalfCheetah": "divrepro/SparseHalfCheetah-v0",
 }
-# read off Fig. 5's x-axes (the text gives no budget); 1M for the dense tasks
-PAPER_STEPS = {"SparseHalfCheetah": 200_000, "SparseReacher": 100_000}
+# the sparse tasks' budgets from Fig. 5 (divrepro/paper.py); 1M for the dense tasks
+PAPER_STEPS = MUJOCO_SPARSE_STEPS
 
 # The settings each method runs with: what `divrepro tune mujoco` chose on SparseReacher's
 # tuning seeds 1000-1002 (REPRODUCE.md, "Div-DDPG with its term switched on"). Keys are
