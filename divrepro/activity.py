@@ -40,18 +40,38 @@ def active_share(progress: pd.DataFrame, total_steps: int, phase: float = PHASE)
     A window is counted in the phase when it ends within it (``step <= phase * total_steps``);
     if no window ends there (one long first episode), the first window is used.
     """
-    if "grad_share" not in progress.columns or "updates" not in progress.columns:
+    in_phase = _phase_windows(progress, total_steps, phase)
+    if in_phase is None or "grad_share" not in in_phase.columns:
+        return None
+    updates = in_phase["updates"].to_numpy(dtype=np.float64)
+    active = window_active(pd.to_numeric(in_phase["grad_share"], errors="coerce"),
+                           pd.to_numeric(in_phase["alpha_floor_share"], errors="coerce"))
+    return float((updates * active).sum() / updates.sum())
+
+
+def cap_share(progress: pd.DataFrame, total_steps: int, phase: float = PHASE) -> float | None:
+    """Share of the exploration phase's updates with alpha at its cap (None without
+    diagnostics). Not part of the rule: a term at its cap is on, but it may swamp the loss it
+    is added to, so the report shows this beside the active share."""
+    in_phase = _phase_windows(progress, total_steps, phase)
+    if in_phase is None or "alpha_cap_share" not in in_phase.columns:
+        return None
+    updates = in_phase["updates"].to_numpy(dtype=np.float64)
+    cap = pd.to_numeric(in_phase["alpha_cap_share"], errors="coerce").fillna(0.0).to_numpy()
+    return float((updates * cap).sum() / updates.sum())
+
+
+def _phase_windows(progress: pd.DataFrame, total_steps: int, phase: float
+                   ) -> pd.DataFrame | None:
+    """The windows with updates that end within the exploration phase (the first such window
+    if none does); None for a run without diagnostics."""
+    if "updates" not in progress.columns:
         return None
     rows = progress[pd.to_numeric(progress["updates"], errors="coerce").fillna(0) > 0]
     if rows.empty:
         return None
     in_phase = rows[rows["step"] <= phase * total_steps]
-    if in_phase.empty:
-        in_phase = rows.iloc[:1]
-    updates = in_phase["updates"].to_numpy(dtype=np.float64)
-    active = window_active(pd.to_numeric(in_phase["grad_share"], errors="coerce"),
-                           pd.to_numeric(in_phase["alpha_floor_share"], errors="coerce"))
-    return float((updates * active).sum() / updates.sum())
+    return rows.iloc[:1] if in_phase.empty else in_phase
 
 
 def cell_activity(shares: list[float | None]) -> tuple[float | None, bool | None]:

@@ -25,6 +25,9 @@ TABLE1: dict[tuple[str, int, str], float] = {
 # Sec. 4.4's sparse tasks: budgets read off Fig. 5's x-axes (the text gives none).
 MUJOCO_SPARSE_STEPS: dict[str, int] = {"SparseHalfCheetah": 200_000, "SparseReacher": 100_000}
 
+# Sec. 4.3's Atari budget in agent steps: 40M frames (the x-axes of Figs. 3-4 run to 10M).
+ATARI_PAPER_STEPS = 10_000_000
+
 METHOD_LABELS = {
     "dqn": "Vanilla-DQN",
     "noisy-dqn": "Noisy-DQN",

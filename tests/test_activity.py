@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from divrepro.activity import active_share, cell_activity, window_active
+from divrepro.activity import active_share, cap_share, cell_activity, window_active
 
 
 def test_window_active_by_hand():
@@ -22,6 +22,17 @@ def test_active_share_weights_updates_in_the_exploration_phase():
     # phase = first 30% of 1,000 steps: rows at 200 (active, 50) and 300 (inactive, 150)
     assert active_share(progress, 1_000) == pytest.approx(50 / 200)
     assert active_share(progress.drop(columns="grad_share"), 1_000) is None
+
+
+def test_cap_share_weights_updates_in_the_exploration_phase():
+    progress = pd.DataFrame({
+        "step": [200, 300, 900], "updates": [50, 150, 600],
+        "alpha_cap_share": [1.0, 0.2, 0.0],
+    })
+    # the phase's rows at 200 and 300: (50 x 1.0 + 150 x 0.2) / 200; the row at 900 is outside
+    assert cap_share(progress, 1_000) == pytest.approx(80 / 200)
+    assert cap_share(progress.drop(columns="alpha_cap_share"), 1_000) is None
+    assert cap_share(progress.drop(columns="updates"), 1_000) is None
 
 
 def test_cell_activity_is_the_median_seed():

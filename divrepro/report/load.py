@@ -46,6 +46,13 @@ class Run:
 
         return active_share(self.progress, int(self.result.get("steps", 0)))
 
+    @functools.cached_property
+    def cap_share(self) -> float | None:
+        """The share of the exploration phase's updates with alpha at its cap (activity.py)."""
+        from divrepro.activity import cap_share
+
+        return cap_share(self.progress, int(self.result.get("steps", 0)))
+
     def visits(self, max_side: int = 1024) -> np.ndarray | None:
         """The (side, side) visit counts: the whole grid, or for a grid wider than
         ``max_side`` cells its counts summed over square blocks of cells (for drawing)."""

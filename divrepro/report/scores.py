@@ -22,19 +22,20 @@ def final_scores(runs: list[Run], section: str) -> pd.DataFrame:
     for run in runs:
         if run.section != section:
             continue
-        sparse = str(run.spec["env"][key]).startswith("Sparse")
+        sparse = _sparse(str(run.spec["env"][key]))
         rows.append({key: run.spec["env"][key], "method": run.method, "seed": run.seed,
                      "steps": int(run.result.get("steps", 0)),
                      "episodes": int(run.result.get("episodes", 0)),
                      "last10": run.result.get("last10_return"),
                      "during": _mean_during_training(run),
                      # "any reward in the episode" only means success on the sparse tasks
-                     "success": run.result.get("last10_success") if sparse else None,
+                     "success": run.result.get("last10_success") if sparse and
+                     section == "mujoco" else None,
                      # None for a baseline, or a run older than the diagnostics
                      "active": run.active_share,
                      "on_back": _ends_on_back(run),
                      "sparse": sparse,
-                     "first_reward": _first_reward_step(run) if sparse else np.nan})
+                     "first_reward": first_reward_step(run) if sparse else np.nan})
     if not rows:
         return pd.DataFrame()
     df = pd.DataFrame(rows)
@@ -49,9 +50,19 @@ def final_scores(runs: list[Run], section: str) -> pd.DataFrame:
         first_reward=("first_reward", "median")).reset_index()
     out["label"] = out["method"].map(lambda m: METHOD_LABELS.get(m, m))
     out.insert(2, "seeds", out.pop("seeds"))  # seeds before steps, as the tables always had
-    if section != "mujoco":  # the torso and the sparse-task reward search are MuJoCo's
-        out = out.drop(columns=["on_back", "on_back_logged", "sparse", "found", "first_reward"])
+    if section != "mujoco":  # the torso is MuJoCo's
+        out = out.drop(columns=["on_back", "on_back_logged"])
     return out
+
+
+# the games where a first point is the news: Freeway's one reward across the road, and the two
+# hard-exploration games whose early episodes score nothing (Sec. 4.3)
+SPARSE_GAMES = ("Freeway", "Venture", "MontezumaRevenge")
+
+
+def _sparse(cell: str) -> bool:
+    """Whether a task or game has a reward to discover: the sparse MuJoCo tasks, SPARSE_GAMES."""
+    return cell.startswith("Sparse") or cell in SPARSE_GAMES
 
 
 def _median_share(shares: pd.Series) -> float:
@@ -60,9 +71,9 @@ def _median_share(shares: pd.Series) -> float:
     return np.nan if median is None else median
 
 
-def _first_reward_step(run: Run) -> float:
-    """The env step at the end of the run's first episode with any reward (NaN if none): when
-    a sparse task's reward was first discovered."""
+def first_reward_step(run: Run) -> float:
+    """The env (agent) step at the end of the run's first episode with any reward (NaN if
+    none): when a sparse task's reward, or Freeway's first point, was first found."""
     found = run.progress.loc[run.progress["return"] > 0, "step"] if len(run.progress) else []
     return float(found.iloc[0]) if len(found) else np.nan
 
@@ -91,9 +102,9 @@ def scores_markdown(df: pd.DataFrame, section: str) -> str:
     mujoco = section == "mujoco"
     head = [f"| {key} | method | seeds | steps/seed | mean last-10 return | sd | median |"
             " mean during training |" + (" last-10 success |" if mujoco else "")
-            + " active share |" + (" seeds ending on their back | seeds finding the reward"
-                                     " (median step of the first) |" if mujoco else "")]
-    head.append("|" + "---|" * (12 if mujoco else 9))
+            + " active share |" + (" seeds ending on their back |" if mujoco else "")
+            + " seeds finding the reward (median step of the first) |"]
+    head.append("|" + "---|" * (12 if mujoco else 10))
     for r in df.itertuples():
         def fmt(v: float) -> str:
             return "-" if v is None or not np.isfinite(v) else f"{v:.2f}"
@@ -106,7 +117,7 @@ def scores_markdown(df: pd.DataFrame, section: str) -> str:
         if mujoco:
             line += (f" {int(r.on_back)} of {r.on_back_logged} |" if r.on_back_logged
                      else " - |")
-            line += f" {_found(r.found, r.seeds, r.first_reward)} |" if r.sparse else " - |"
+        line += f" {_found(r.found, r.seeds, r.first_reward)} |" if r.sparse else " - |"
         head.append(line)
     return "\n".join(head)
 

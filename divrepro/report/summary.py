@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from divrepro.activity import cell_activity
-from divrepro.paper import MUJOCO_SPARSE_STEPS
+from divrepro.paper import ATARI_PAPER_STEPS, METHOD_LABELS, MUJOCO_SPARSE_STEPS
 from divrepro.report.claims import (
     gridworld_cells,
     readings,
@@ -16,6 +16,7 @@ from divrepro.report.claims import (
     stratified_permutation_p,
 )
 from divrepro.report.load import Run
+from divrepro.report.scores import first_reward_step
 from divrepro.stats import stratified_diff_ci
 
 # the paper's gridworld claims (Sec. 4.2): reward setting -> what Div-DQN is said to do
@@ -115,8 +116,7 @@ def mujoco_claims(runs: list[Run]) -> list[Claim]:
             strata, tested, notes = [], [], []
             for t in tasks:
                 share, active = cell_activity([r.active_share for r in cells[(t, div)]])
-                notes.append(f"{t} " + ("no diagnostics" if share is None
-                                        else f"{share:.2f}" + ("" if active else " (inactive)")))
+                notes.append(f"{t} " + _activity_note(cells[(t, div)], share, active))
                 if active:
                     tested.append(t)
                     strata.append(tuple(_successes(cells[(t, m)]) for m in (div, base)))
@@ -132,6 +132,17 @@ def mujoco_claims(runs: list[Run]) -> list[Claim]:
     return out
 
 
+def _activity_note(runs: list[Run], share: float | None, active: bool | None) -> str:
+    """'0.95 (alpha at its cap in 3% of updates)' for a Div cell: its median active share, and
+    the median share of its exploration phase's updates with alpha at its cap (a term at its
+    cap is active but may swamp the loss it is added to)."""
+    if share is None:
+        return "no diagnostics"
+    caps = [r.cap_share for r in runs if r.cap_share is not None]
+    return (f"{share:.2f}" + ("" if active else " (inactive)")
+            + (f" (alpha at its cap in {np.median(caps):.0%} of updates)" if caps else ""))
+
+
 def _successes(runs: list[Run]) -> np.ndarray:
     """The runs' last-ten success rates (n,); a run without one is an error, not a failure."""
     values = [r.result.get("last10_success") for r in runs]
@@ -140,27 +151,48 @@ def _successes(runs: list[Run]) -> np.ndarray:
     return np.array(values, dtype=np.float64)
 
 
+# the paper's Freeway claim (Sec. 4.3): "our agents are able to quickly discover the only
+# reward at the other side of the road, while the other methods remain at the starting position"
+FREEWAY = "Freeway"
+DIV_A2C = {"div-a2c-pro": "Div-A2C (Pro)", "div-a2c-rea": "Div-A2C (Rea)"}
+
+
 def atari_claims(runs: list[Run]) -> list[Claim]:
-    """The Freeway claim, stated with the budget it ran at. These runs carry no diversity
-    diagnostics, so no verdict on the method is drawn from them."""
-    claim, paper_steps = ("Div-A2C / Div-DQN discover Freeway's reward faster than the "
-                          "baselines"), {"Freeway": 10_000_000}
-    mine = [r for r in runs if r.section == "atari" and r.spec["env"]["game"] in paper_steps]
-    if not mine:
-        return []
-    names = sorted({str(r.spec["env"]["game"]) for r in mine})
-    steps = sorted({int(r.result.get("steps", 0)) for r in mine})
-    seeds = sorted({r.seed for r in mine})
-    share = min(max(int(r.result.get("steps", 0)) for r in mine
-                    if r.spec["env"]["game"] == n) / paper_steps[n] for n in names)
-    budget = f"{', '.join(f'{s:,}' for s in steps)} steps per run"
-    reasons = ["no diversity diagnostics in these runs"]
-    if share < 1:
-        budget += f" ({share:.0%} of the paper's)"
-        reasons.insert(0, f"{share:.0%} of the paper's budget")
-    return [Claim("atari", claim, "final scores: tables/atari_scores.md",
-                  "not a test: " + "; ".join(reasons), budget,
-                  f"{len(seeds)} ({', '.join(names)})", "not logged (REPRODUCE.md)")]
+    """Each Div-A2C variant against A2C on Freeway at the largest budget both ran: the step of
+    each seed's first point (A2C minus Div: positive when Div is faster), bootstrap CI and
+    permutation p, drawn only from an active Div cell (activity.py)."""
+    cells: dict[tuple[str, int], list[Run]] = {}
+    for r in runs:
+        if r.section == "atari" and r.spec["env"].get("game") == FREEWAY:
+            cells.setdefault((r.method, int(r.result.get("steps", 0))), []).append(r)
+    out = []
+    for div, label in DIV_A2C.items():
+        budgets = [b for (m, b) in cells if m == div and ("a2c", b) in cells]
+        if not budgets:
+            continue
+        b = max(budgets)
+        div_runs, base_runs = cells[(div, b)], cells[("a2c", b)]
+        share, active = cell_activity([r.active_share for r in div_runs])
+        # the agent step of each seed's first point, in thousands (NaN: never scored)
+        firsts = {m: np.array([first_reward_step(r) for r in rs]) / 1_000
+                  for m, rs in (("a2c", base_runs), (div, div_runs))}
+        per_seed = "; ".join(
+            f"{METHOD_LABELS[m]} " + ", ".join("none" if np.isnan(v) else f"{v:,.0f}K"
+                                               for v in firsts[m])
+            for m in ("a2c", div))
+        # a seed that never scored enters at the budget (censored), which shrinks a difference
+        # toward zero whichever method it favours
+        censored = {m: np.nan_to_num(v, nan=b / 1_000) for m, v in firsts.items()}
+        strata = [(censored["a2c"], censored[div])] if active else []
+        evidence = (f"{label} active share " + _activity_note(div_runs, share, active)
+                    + f"; first point per seed: {per_seed}")
+        budget = f"{b:,} steps per seed ({b / ATARI_PAPER_STEPS:.0%} of the paper's)"
+        seeds = f"{min(len(div_runs), len(base_runs))} per method"
+        out.append(pooled_claim(
+            "atari", f"{label} discovers Freeway's reward faster than A2C", strata,
+            f"first-point step (thousands), A2C minus {label}", 0,
+            "the diversity term was inactive or not logged", budget, seeds, evidence))
+    return out
 
 
 def summary_claims(runs: list[Run]) -> list[Claim]:

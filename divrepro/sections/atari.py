@@ -20,12 +20,13 @@ from divrepro.core.config import DiversityConfig
 from divrepro.core.errors import UserError
 from divrepro.core.trainer import Trainer
 from divrepro.envs.atari import CARTPOLE, GAMES, make_env
+from divrepro.paper import ATARI_PAPER_STEPS
 from divrepro.sections.base import Section, learning_starts_for
 from divrepro.sections.base import run_cell as run_section_cell
 
 DQN_FAMILY = tuple(m for m in DQN_METHODS if m != "div-dqn")  # Atari says div-dqn-dis
 METHODS = DQN_FAMILY + a2c.METHODS
-PAPER_STEPS = 10_000_000  # agent steps = 40M frames (Sec. 4.3; the x-axes of Figs. 3-4)
+PAPER_STEPS = ATARI_PAPER_STEPS  # agent steps = 40M frames (paper.py)
 SMOKE_STEPS = 500
 
 # The Nature DQN (Mnih et al. 2015) as CleanRL's dqn_atari: the paper's "Atari DQN".

@@ -185,3 +185,47 @@ def test_posture_figure_only_from_runs_that_logged_the_torso(tmp_path):
             for m in ("ddpg-ou", "ddpg-div-dis") for k in range(2)]
     paths = mujoco_curves(runs, tmp_path, y="on_back_share")
     assert [p.name for p in paths] == ["mujoco_posture.png"] and paths[0].stat().st_size > 0
+
+
+def _freeway_run(method: str, seed: int, returns: list[float],
+                 grad_share: float | None = None) -> Run:
+    """Ten episodes over 1M agent steps (one every 100K) with the given returns."""
+    progress = pd.DataFrame({"step": np.arange(1, 11) * 100_000, "return": returns})
+    if grad_share is not None:
+        progress["updates"], progress["grad_share"] = 100, grad_share
+        progress["alpha_floor_share"], progress["alpha_cap_share"] = 0.0, 0.5
+    spec = {"section": "atari", "env": {"game": "Freeway"}, "method": method, "seed": seed}
+    return Run(Path("."), spec, progress, {"steps": 1_000_000, "last10_return": 0.0})
+
+
+def test_freeway_claim_on_first_points_from_active_div_cells_only():
+    """Div-A2C (Pro), active, scores first at 100K, 200K and 300K; A2C's seeds at 900K and
+    never (censored at the 1M budget): A2C minus Div = (900 + 1000 + 1000) / 3 - 200 = +767
+    thousand steps, supported. Div-A2C (Rea)'s term was inactive: no verdict."""
+    from divrepro.report.summary import atari_claims
+
+    def scores_from(k: int) -> list[float]:  # a point in every episode from the k-th on
+        return [0.0] * (k - 1) + [1.0] * (11 - k)
+
+    runs = ([_freeway_run("div-a2c-pro", s, scores_from(k), 0.5) for s, k in enumerate((1, 2, 3))]
+            + [_freeway_run("div-a2c-rea", s, scores_from(1), 0.001) for s in range(3)]
+            + [_freeway_run("a2c", 0, scores_from(9))]
+            + [_freeway_run("a2c", s, [0.0] * 10) for s in (1, 2)])
+    claims = {c.claim: c for c in atari_claims(runs)}
+    pro = claims["Div-A2C (Pro) discovers Freeway's reward faster than A2C"]
+    assert pro.verdict == "supported" and pro.statistic.startswith(
+        "first-point step (thousands), A2C minus Div-A2C (Pro): +767")
+    assert "Vanilla-A2C 900K, none, none; Div-A2C (Pro) 100K, 200K, 300K" in pro.evidence
+    assert "alpha at its cap in 50% of updates" in pro.evidence
+    assert pro.budget == "1,000,000 steps per seed (10% of the paper's)"
+    rea = claims["Div-A2C (Rea) discovers Freeway's reward faster than A2C"]
+    assert rea.verdict.startswith("not a test") and "(inactive)" in rea.evidence
+
+
+def test_atari_scores_show_the_first_point_on_freeway():
+    from divrepro.report.scores import final_scores, scores_markdown
+
+    runs = [_freeway_run("a2c", 0, [0.0] * 8 + [1.0, 1.0]), _freeway_run("a2c", 1, [0.0] * 10)]
+    df = final_scores(runs, "atari")
+    assert (df.loc[0, "found"], df.loc[0, "first_reward"]) == (1, 900_000.0)
+    assert scores_markdown(df, "atari").endswith("| - | 1 of 2 (900,000) |")
