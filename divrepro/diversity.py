@@ -151,13 +151,27 @@ def scheduled_alpha(
     what it would be alone.
     """
     alpha = np.asarray(alpha, dtype=np.float64)
-    rules = np.broadcast_to(np.asarray(rule), alpha.shape)
-    unknown = set(rules.tolist()) - set(ALPHA_RULES)
-    if unknown:
-        raise ValueError(f"rule must be one of {', '.join(ALPHA_RULES)}, got {sorted(unknown)}")
-    eq8 = np.clip(distance_based_alpha(alpha, mean_distance, delta), alpha_min, alpha_max)
-    decay = np.broadcast_to(np.asarray(decay_steps, dtype=np.float64), alpha.shape)
+    if isinstance(rule, str):  # one rule for every member: compute only its branch (hot path)
+        if rule not in ALPHA_RULES:
+            raise ValueError(f"rule must be one of {', '.join(ALPHA_RULES)}, got [{rule!r}]")
+        rules = None
+    else:
+        rules = np.broadcast_to(np.asarray(rule), alpha.shape)
+        unknown = set(rules.tolist()) - set(ALPHA_RULES)
+        if unknown:
+            raise ValueError(f"rule must be one of {', '.join(ALPHA_RULES)}, "
+                             f"got {sorted(unknown)}")
     init = np.broadcast_to(np.asarray(alpha_init, dtype=np.float64), alpha.shape)
-    left = np.maximum(0.0, 1.0 - step / np.where(decay > 0, decay, 1.0))
-    linear = np.where(decay > 0, init * left, 0.0)  # linear_alpha, one value per member
+    if rules is not None or rule == "distance":
+        eq8 = np.clip(distance_based_alpha(alpha, mean_distance, delta), alpha_min, alpha_max)
+        if rules is None:
+            return eq8
+    if rules is not None or rule == "linear":
+        decay = np.broadcast_to(np.asarray(decay_steps, dtype=np.float64), alpha.shape)
+        left = np.maximum(0.0, 1.0 - step / np.where(decay > 0, decay, 1.0))
+        linear = np.where(decay > 0, init * left, 0.0)  # linear_alpha, one value per member
+        if rules is None:
+            return linear
+    if rules is None:  # "fixed"
+        return init.copy()
     return np.select([rules == "distance", rules == "linear"], [eq8, linear], init)

@@ -103,3 +103,22 @@ def test_scheduled_alpha_rules():
     assert scheduled_alpha("linear", np.zeros(2), np.zeros(2), 5, **kw).tolist() == [1.0, 1.0]
     with pytest.raises(ValueError):
         scheduled_alpha("cubic", np.zeros(1), np.zeros(1), 0, **kw)
+
+
+@pytest.mark.parametrize("rule", ["distance", "linear", "fixed"])
+def test_scheduled_alpha_one_rule_path_equals_the_per_member_path(rule):
+    """A rule given once (the hot path) gives exactly what the same rule given per member does,
+    with per-member bounds, delta and decay; the result is a fresh array."""
+    from divrepro.diversity import scheduled_alpha
+
+    rng = np.random.default_rng(0)
+    alpha, dist = rng.uniform(0.01, 5, 6), rng.uniform(0, 0.2, 6)
+    kw = {"delta": rng.uniform(0, 0.2, 6), "alpha_min": np.full(6, 0.05),
+          "alpha_max": rng.uniform(1, 4, 6), "alpha_init": rng.uniform(0.5, 2, 6),
+          "decay_steps": np.array([0, 5, 10, 20, 40, 80])}
+    for step in (0, 7, 100):
+        one = scheduled_alpha(rule, alpha, dist, step, **kw)
+        each = scheduled_alpha(np.array([rule] * 6, dtype=object), alpha, dist, step, **kw)
+        assert one.dtype == np.float64 and np.array_equal(one, each)
+        one[0] = -1.0  # writable, and not a view of the inputs
+        assert kw["alpha_init"][0] > 0 and alpha[0] > 0

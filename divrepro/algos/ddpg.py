@@ -131,6 +131,11 @@ class DDPGLearner:
         self.last_distance = np.full(self.n, np.nan)
         self.window = DiversityWindow(self.n)  # the diversity term's evidence (diagnostics.py)
         self.updates = 0
+        # the soft update's (online, target) parameter lists, listed once: walking the modules
+        # every update cost a few percent of a lone seed's step (loading a state copies into
+        # these same tensors)
+        self._soft_pairs = [(list(net.parameters()), list(tgt.parameters())) for net, tgt in
+                            ((self.actor, self.actor_target), (self.critic, self.critic_target))]
 
     def pi(self, net: EnsembleMLP, obs: torch.Tensor) -> torch.Tensor:
         return torch.tanh(net(obs)) * self.act_scale
@@ -206,7 +211,6 @@ class DDPGLearner:
         # theta' <- (1 - tau) theta' + tau theta as two products and a sum, each rounded once:
         # lerp's vector body and scalar tail round differently, so with lerp a member's
         # update would depend on where its weights sit in the stacked tensor
-        for net, tgt in ((self.actor, self.actor_target), (self.critic, self.critic_target)):
-            targets = list(tgt.parameters())
+        for online, targets in self._soft_pairs:
             torch._foreach_mul_(targets, 1.0 - tau)
-            torch._foreach_add_(targets, torch._foreach_mul(list(net.parameters()), tau))
+            torch._foreach_add_(targets, torch._foreach_mul(online, tau))

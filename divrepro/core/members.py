@@ -16,6 +16,7 @@ learning rates is one ensemble per rate (``divrepro tune`` groups them so).
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -78,13 +79,18 @@ class MemberSchedules:
             eps_steps=col(lambda c: int(getattr(c, "exploration_fraction", 0.0)
                                         * c.total_steps), np.int64))
 
+    @functools.cached_property
+    def _rule(self) -> str | np.ndarray:
+        """The one rule all members share (scheduled_alpha's one-branch path), else all (E,)."""
+        return str(self.rule[0]) if len(set(self.rule.tolist())) == 1 else self.rule
+
     def initial_alpha(self) -> np.ndarray:
         """alpha_0 of each member (0 for a method without the diversity term): (E,)."""
         return self.alpha_init.copy()
 
     def next_alpha(self, alpha: np.ndarray, mean_distance: np.ndarray, step: int) -> np.ndarray:
         """Each member's alpha rule applied once (Eq. 8, linear or fixed): (E,) -> (E,)."""
-        return scheduled_alpha(self.rule, alpha, mean_distance, step, delta=self.delta,
+        return scheduled_alpha(self._rule, alpha, mean_distance, step, delta=self.delta,
                                alpha_min=self.alpha_min, alpha_max=self.alpha_max,
                                alpha_init=self.alpha_init, decay_steps=self.decay_steps)
 
