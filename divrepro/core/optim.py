@@ -67,8 +67,10 @@ class LeanAdam:
             params, grads = self.params, [p.grad for p in self.params]
             avgs, sqs = self.exp_avgs, self.exp_avg_sqs
         else:
-            params = [self._padded(i, p.data) for i, p in enumerate(self.params)]
-            grads = [self._padded(i, p.grad) for i, p in enumerate(self.params)]
+            params = [p.data for p in self.params]
+            grads = [p.grad for p in self.params]
+            for i in small:  # only these need a padded copy
+                params[i], grads[i] = self._padded(i, params[i]), self._padded(i, grads[i])
             avgs = [self._avg_bufs.get(i, m) for i, m in enumerate(self.exp_avgs)]
             sqs = [self._sq_bufs.get(i, v) for i, v in enumerate(self.exp_avg_sqs)]
         _functional_adam(
