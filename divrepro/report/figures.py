@@ -239,32 +239,32 @@ def _logged(run: Run, column: str) -> bool:
 
 
 def atari_curves(runs: list[Run], out_dir: Path, points: int = 100) -> list[Path]:
-    """Figs. 3 (DQN family) and 4 (A2C family): a 2x4 grid of games each, median and IQR over
-    seeds of the running mean of the last ten unclipped training-episode returns vs frames."""
+    """Figs. 3 (DQN family) and 4 (A2C family): one panel per game and budget (a 100K and a 1M
+    run of a game are not pooled), median and IQR over seeds of the running mean of the last
+    ten unclipped training-episode returns vs frames."""
     from divrepro.envs.atari import GAMES
 
     written = []
     for fam, fig_no in (("dqn", 3), ("a2c", 4)):
-        groups: dict[str, dict[str, list[Run]]] = {}
+        groups: dict[tuple[str, int], dict[str, list[Run]]] = {}
         for run in runs:
             if run.section == "atari" and run.spec.get("family") == fam and len(run.progress):
-                groups.setdefault(run.spec["env"]["game"], {}).setdefault(
-                    run.method, []).append(run)
+                key = (run.spec["env"]["game"], int(run.result.get("steps", 0)))
+                groups.setdefault(key, {}).setdefault(run.method, []).append(run)
         if not groups:
             continue
-        games = [g for g in GAMES if g in groups] + sorted(set(groups) - set(GAMES))
-        fig, axes = panel_grid(len(games), (4.2, 3.2))
-        for ax, game in zip(axes, games):
-            _median_iqr_panel(ax, groups[game], ATARI_COLORS, x="frames", points=points)
-            ax.set_title(game, fontsize=10)
+        order = {g: i for i, g in enumerate(GAMES)}
+        panels = sorted(groups, key=lambda k: (order.get(k[0], len(order)), k[0], k[1]))
+        fig, axes = panel_grid(len(panels), (4.2, 3.2))
+        for ax, (game, budget) in zip(axes, panels):
+            _median_iqr_panel(ax, groups[(game, budget)], ATARI_COLORS, x="frames",
+                              points=points)
+            ax.set_title(f"{game} ({budget:,} agent steps per seed)", fontsize=9)
             ax.set_xlabel("frames")
             ax.set_ylabel("last-10-episode return")
             ax.legend(fontsize=6)
-        budgets = sorted({int(r.result.get("steps", 0)) for g in groups.values()
-                          for rs in g.values() for r in rs})
         fig.suptitle(f"Atari, {fam.upper()} family (Fig. {fig_no} layout): median and IQR over "
-                     f"seeds; budgets (agent steps): {', '.join(f'{b:,}' for b in budgets)}",
-                     fontsize=10)
+                     "seeds; each panel's budget in its title", fontsize=10)
         fig.tight_layout()
         path = out_dir / f"atari_{fam}_curves.png"
         fig.savefig(path, dpi=110)

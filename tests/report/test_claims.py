@@ -229,3 +229,20 @@ def test_atari_scores_show_the_first_point_on_freeway():
     df = final_scores(runs, "atari")
     assert (df.loc[0, "found"], df.loc[0, "first_reward"]) == (1, 900_000.0)
     assert scores_markdown(df, "atari").endswith("| - | 1 of 2 (900,000) |")
+
+
+def test_atari_curves_keep_budgets_apart(tmp_path, monkeypatch):
+    """A 100K and a 1M Freeway cell are two panels, not one pooled curve."""
+    from divrepro.report import figures
+
+    short = _freeway_run("a2c", 0, [0.0] * 10)
+    short.result["steps"] = 100_000
+    runs = [short, _freeway_run("a2c", 0, [0.0] * 10), _freeway_run("div-a2c-rea", 0, [1.0] * 10)]
+    for r in runs:
+        r.spec["family"] = "a2c"
+        r.progress["frames"] = 4 * r.progress["step"]
+    panels = []
+    real = figures.panel_grid
+    monkeypatch.setattr(figures, "panel_grid", lambda n, size: panels.append(n) or real(n, size))
+    paths = figures.atari_curves(runs, tmp_path)
+    assert [p.name for p in paths] == ["atari_a2c_curves.png"] and panels == [2]
