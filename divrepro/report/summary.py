@@ -163,7 +163,9 @@ def atari_claims(runs: list[Run]) -> list[Claim]:
     permutation p, drawn only from an active Div cell (activity.py)."""
     cells: dict[tuple[str, int], list[Run]] = {}
     for r in runs:
-        if r.section == "atari" and r.spec["env"].get("game") == FREEWAY:
+        # a run without a finished result (steps 0) is left out, not counted as never scoring
+        if (r.section == "atari" and r.spec["env"].get("game") == FREEWAY
+                and int(r.result.get("steps", 0)) > 0):
             cells.setdefault((r.method, int(r.result.get("steps", 0))), []).append(r)
     out = []
     for div, label in DIV_A2C.items():
@@ -180,14 +182,16 @@ def atari_claims(runs: list[Run]) -> list[Claim]:
             f"{METHOD_LABELS[m]} " + ", ".join("none" if np.isnan(v) else f"{v:,.0f}K"
                                                for v in firsts[m])
             for m in ("a2c", div))
-        # a seed that never scored enters at the budget (censored), which shrinks a difference
-        # toward zero whichever method it favours
+        # a seed that never scored enters at the budget: the statistic is the difference in
+        # mean first-point step capped at the budget (not a censoring-aware estimate)
         censored = {m: np.nan_to_num(v, nan=b / 1_000) for m, v in firsts.items()}
         strata = [(censored["a2c"], censored[div])] if active else []
-        evidence = (f"{label} active share " + _activity_note(div_runs, share, active)
+        note = _activity_note(div_runs, share, active)
+        evidence = (f"{label}: " + ("" if share is None else "active share ") + note
                     + f"; first point per seed: {per_seed}")
         budget = f"{b:,} steps per seed ({b / ATARI_PAPER_STEPS:.0%} of the paper's)"
-        seeds = f"{min(len(div_runs), len(base_runs))} per method"
+        seeds = (f"{len(div_runs)} per method" if len(div_runs) == len(base_runs)
+                 else f"{len(base_runs)} A2C, {len(div_runs)} {label}")
         out.append(pooled_claim(
             "atari", f"{label} discovers Freeway's reward faster than A2C", strata,
             f"first-point step (thousands), A2C minus {label}", 0,

@@ -218,6 +218,8 @@ def test_freeway_claim_on_first_points_from_active_div_cells_only():
     assert "Vanilla-A2C 900K, none, none; Div-A2C (Pro) 100K, 200K, 300K" in pro.evidence
     assert "alpha at its cap in 50% of updates" in pro.evidence
     assert pro.budget == "1,000,000 steps per seed (10% of the paper's)"
+    # 3 against 3 seeds: 20 splits, so the one-sided p is at best 1/20 (sampled permutations)
+    assert float(pro.statistic.rsplit("p = ", 1)[1]) == pytest.approx(0.05, abs=0.01)
     rea = claims["Div-A2C (Rea) discovers Freeway's reward faster than A2C"]
     assert rea.verdict.startswith("not a test") and "(inactive)" in rea.evidence
 
