@@ -151,27 +151,20 @@ def scheduled_alpha(
     what it would be alone.
     """
     alpha = np.asarray(alpha, dtype=np.float64)
-    if isinstance(rule, str):  # one rule for every member: compute only its branch (hot path)
-        if rule not in ALPHA_RULES:
-            raise ValueError(f"rule must be one of {', '.join(ALPHA_RULES)}, got [{rule!r}]")
-        rules = None
-    else:
-        rules = np.broadcast_to(np.asarray(rule), alpha.shape)
-        unknown = set(rules.tolist()) - set(ALPHA_RULES)
-        if unknown:
-            raise ValueError(f"rule must be one of {', '.join(ALPHA_RULES)}, "
-                             f"got {sorted(unknown)}")
     init = np.broadcast_to(np.asarray(alpha_init, dtype=np.float64), alpha.shape)
-    if rules is not None or rule == "distance":
-        eq8 = np.clip(distance_based_alpha(alpha, mean_distance, delta), alpha_min, alpha_max)
-        if rules is None:
-            return eq8
-    if rules is not None or rule == "linear":
+
+    def eq8() -> np.ndarray:
+        return np.clip(distance_based_alpha(alpha, mean_distance, delta), alpha_min, alpha_max)
+
+    def linear() -> np.ndarray:  # linear_alpha, one value per member
         decay = np.broadcast_to(np.asarray(decay_steps, dtype=np.float64), alpha.shape)
         left = np.maximum(0.0, 1.0 - step / np.where(decay > 0, decay, 1.0))
-        linear = np.where(decay > 0, init * left, 0.0)  # linear_alpha, one value per member
-        if rules is None:
-            return linear
-    if rules is None:  # "fixed"
-        return init.copy()
-    return np.select([rules == "distance", rules == "linear"], [eq8, linear], init)
+        return np.where(decay > 0, init * left, 0.0)
+
+    rules = np.broadcast_to(np.asarray(rule), alpha.shape)
+    unknown = ({rule} if isinstance(rule, str) else set(rules.tolist())) - set(ALPHA_RULES)
+    if unknown:
+        raise ValueError(f"rule must be one of {', '.join(ALPHA_RULES)}, got {sorted(unknown)}")
+    if isinstance(rule, str):  # one rule for every member: only its branch (the hot path)
+        return {"distance": eq8, "linear": linear}.get(rule, init.copy)()
+    return np.select([rules == "distance", rules == "linear"], [eq8(), linear()], init)

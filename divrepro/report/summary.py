@@ -163,10 +163,10 @@ def atari_claims(runs: list[Run]) -> list[Claim]:
     permutation p, drawn only from an active Div cell (activity.py)."""
     cells: dict[tuple[str, int], list[Run]] = {}
     for r in runs:
+        steps = int(r.result.get("steps", 0))
         # a run without a finished result (steps 0) is left out, not counted as never scoring
-        if (r.section == "atari" and r.spec["env"].get("game") == FREEWAY
-                and int(r.result.get("steps", 0)) > 0):
-            cells.setdefault((r.method, int(r.result.get("steps", 0))), []).append(r)
+        if r.section == "atari" and r.spec["env"].get("game") == FREEWAY and steps > 0:
+            cells.setdefault((r.method, steps), []).append(r)
     out = []
     for div, label in DIV_A2C.items():
         budgets = [b for (m, b) in cells if m == div and ("a2c", b) in cells]
