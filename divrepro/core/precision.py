@@ -11,6 +11,7 @@ throughput).
 from __future__ import annotations
 
 import contextlib
+from collections.abc import Iterator
 
 import torch
 
@@ -34,3 +35,24 @@ def float32_head(head: torch.nn.Module, h: torch.Tensor) -> torch.Tensor:
     """``head(h)`` in float32 even inside an autocast region (a no-op outside one)."""
     with torch.autocast(h.device.type, enabled=False):
         return head(h.float())
+
+
+@contextlib.contextmanager
+def flush_denormals(on: bool = True) -> Iterator[None]:
+    """Denormal floats read and written as zero (the CPU's FTZ/DAZ flags) inside the block.
+
+    Why: an MLP's dead ReLU units get zero gradients, so their Adam first moments decay by
+    beta1 = 0.9 per update into the denormal range within a few hundred updates, and denormal
+    arithmetic is many times slower on x86 CPUs: a 64-member gridworld ensemble trains about
+    30% faster with them flushed (REPRODUCE.md, gridworld throughput). Their effect on an
+    update is some 1e-30 of the step, far below a parameter's last bit, so flushing them
+    changes no result: the committed Table 1 logs are reproduced exactly (tested). TensorFlow
+    flushes them by default for the same reason. The flags belong to the calling thread only
+    (torch's intra-op threads keep theirs), and are cleared on leaving the block.
+    """
+    supported = on and torch.set_flush_denormal(True)
+    try:
+        yield
+    finally:
+        if supported:
+            torch.set_flush_denormal(False)

@@ -12,6 +12,7 @@ import time
 from collections.abc import Callable
 from typing import Any, ClassVar
 
+from divrepro.core.precision import flush_denormals
 from divrepro.runs import PROGRESS_COLUMNS
 
 StepCallback = Callable[[int], None]
@@ -25,6 +26,9 @@ class Trainer:
     """
 
     columns: ClassVar[tuple[str, ...]] = PROGRESS_COLUMNS
+    # train with denormal floats flushed to zero (core/precision.py): set by the learners
+    # where it was measured to pay and shown to leave the committed results unchanged
+    flush_denormals: ClassVar[bool] = False
 
     def __init__(self, seeds: list[int], total_steps: int) -> None:
         self.seeds, self.total_steps = list(seeds), total_steps
@@ -53,13 +57,14 @@ class Trainer:
         end = self.total_steps if until is None else min(until, self.total_steps)
         self._started = time.perf_counter() - self.elapsed
         reported = self.step
-        while self.step < end:
-            self.advance()
-            if on_steps is not None and self.step - reported >= report_every:
-                on_steps(self.step - reported)
-                reported = self.step
-            if should_stop is not None and should_stop():
-                break
+        with flush_denormals(self.flush_denormals):
+            while self.step < end:
+                self.advance()
+                if on_steps is not None and self.step - reported >= report_every:
+                    on_steps(self.step - reported)
+                    reported = self.step
+                if should_stop is not None and should_stop():
+                    break
         self.elapsed = time.perf_counter() - self._started
         if on_steps is not None and self.step > reported:
             on_steps(self.step - reported)
