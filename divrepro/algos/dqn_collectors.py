@@ -117,7 +117,7 @@ class VectorDQNTrainer(DQNTrainer):
     float32 network inputs (E, obs_dim)."""
 
     # the gridworld's ReLU MLPs: 25-30% faster, the committed Table 1 logs unchanged
-    flush_denormals = True
+    flush_denormal_floats = True
 
     def __init__(self, cfg: DQNConfig, env: VecEnv, seeds: list[int],
                  encode: Callable[[np.ndarray], np.ndarray], obs_dim: int,

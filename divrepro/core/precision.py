@@ -37,6 +37,11 @@ def float32_head(head: torch.nn.Module, h: torch.Tensor) -> torch.Tensor:
         return head(h.float())
 
 
+def denormals_flushed() -> bool:
+    """Whether this thread's arithmetic flushes denormal floats now (torch has no getter)."""
+    return torch.tensor([1e-39]).mul(1.0).item() == 0.0
+
+
 @contextlib.contextmanager
 def flush_denormals(on: bool = True) -> Iterator[None]:
     """Denormal floats read and written as zero (the CPU's FTZ/DAZ flags) inside the block.
@@ -47,10 +52,18 @@ def flush_denormals(on: bool = True) -> Iterator[None]:
     30% faster with them flushed (REPRODUCE.md, gridworld throughput). Their effect on an
     update is some 1e-30 of the step, far below a parameter's last bit, so flushing them
     changes no result: the committed Table 1 logs are reproduced exactly (tested). TensorFlow
-    flushes them by default for the same reason. The flags belong to the calling thread only
-    (torch's intra-op threads keep theirs), and are cleared on leaving the block.
+    flushes them by default for the same reason.
+
+    The flags belong to the calling thread: everything it computes inside the block is
+    flushed (torch, numpy and plain Python floats alike), torch's intra-op worker threads are
+    not (with more than one torch thread only part of the work is), and a thread started
+    inside the block inherits them. The state on entry is restored on exit, so blocks nest.
+    On CPUs without the flags (``torch.set_flush_denormal`` returns False) it does nothing.
     """
-    supported = on and torch.set_flush_denormal(True)
+    if not on or denormals_flushed():
+        yield
+        return
+    supported = torch.set_flush_denormal(True)
     try:
         yield
     finally:

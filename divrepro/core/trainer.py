@@ -28,7 +28,7 @@ class Trainer:
     columns: ClassVar[tuple[str, ...]] = PROGRESS_COLUMNS
     # train with denormal floats flushed to zero (core/precision.py): set by the learners
     # where it was measured to pay and shown to leave the committed results unchanged
-    flush_denormals: ClassVar[bool] = False
+    flush_denormal_floats: ClassVar[bool] = False
 
     def __init__(self, seeds: list[int], total_steps: int) -> None:
         self.seeds, self.total_steps = list(seeds), total_steps
@@ -57,7 +57,7 @@ class Trainer:
         end = self.total_steps if until is None else min(until, self.total_steps)
         self._started = time.perf_counter() - self.elapsed
         reported = self.step
-        with flush_denormals(self.flush_denormals):
+        with flush_denormals(self.flush_denormal_floats):
             while self.step < end:
                 self.advance()
                 if on_steps is not None and self.step - reported >= report_every:

@@ -2,25 +2,59 @@
 
 import numpy as np
 import pandas as pd
+import pytest
 import torch
 
 from divrepro.algos.dqn import DQNConfig
 from divrepro.algos.dqn_collectors import VectorDQNTrainer
-from divrepro.core.precision import flush_denormals
+from divrepro.core.precision import denormals_flushed, flush_denormals
 from divrepro.envs.gridworld import VecGridworld
 from divrepro.sections.gridworld import encode_coordinates
 
 DENORMAL = 1e-39  # below float32's smallest normal, 1.18e-38
 
 
+def _flushing() -> bool:
+    return (torch.tensor([DENORMAL]) * 1.0).item() == 0.0
+
+
+def _supported() -> bool:
+    supported = torch.set_flush_denormal(True)
+    torch.set_flush_denormal(False)
+    return supported
+
+
+needs_flags = pytest.mark.skipif(not _supported(), reason="this CPU has no FTZ/DAZ flags")
+
+
+@needs_flags
 def test_flush_denormals_zeroes_them_inside_the_block_only():
-    x = torch.tensor([DENORMAL])
-    assert (x * 1.0).item() != 0.0
+    assert not _flushing() and not denormals_flushed()  # nothing earlier left the flags on
     with flush_denormals():
-        assert (x * 1.0).item() == 0.0
-    assert (x * 1.0).item() != 0.0
+        assert _flushing() and denormals_flushed()
+        assert np.float32(DENORMAL) * np.float32(1.0) == 0.0  # numpy in this thread too
+    assert not _flushing()
     with flush_denormals(False):
-        assert (x * 1.0).item() != 0.0
+        assert not _flushing()
+
+
+@needs_flags
+def test_flush_denormals_restores_the_state_it_found():
+    with flush_denormals():
+        with flush_denormals():
+            pass
+        assert _flushing()  # an inner block leaves the outer one flushing
+    assert not _flushing()
+    torch.set_flush_denormal(True)
+    try:
+        with flush_denormals():
+            pass
+        assert _flushing()  # set before the block: still set after it
+    finally:
+        torch.set_flush_denormal(False)
+    with pytest.raises(RuntimeError), flush_denormals():
+        raise RuntimeError
+    assert not _flushing()
 
 
 def _denormals(tensors: list[torch.Tensor]) -> int:
@@ -28,8 +62,9 @@ def _denormals(tensors: list[torch.Tensor]) -> int:
     return sum(int(((t != 0) & (t.abs() < tiny)).sum()) for t in tensors)
 
 
-def _run(flush: bool, monkeypatch) -> VectorDQNTrainer:
-    monkeypatch.setattr(VectorDQNTrainer, "flush_denormals", flush)
+def _run(flush: bool | None, monkeypatch) -> VectorDQNTrainer:
+    if flush is not None:  # None: the learner's own default
+        monkeypatch.setattr(VectorDQNTrainer, "flush_denormal_floats", flush)
     cfg = DQNConfig(method="div-dqn", total_steps=3_000, learning_starts=500)
     trainer = VectorDQNTrainer(cfg, VecGridworld(3, 20, "sparse"), [0, 1, 2],
                                encode_coordinates(20), 2, 4)
@@ -37,8 +72,10 @@ def _run(flush: bool, monkeypatch) -> VectorDQNTrainer:
     return trainer
 
 
+@needs_flags
 def test_a_gridworld_run_with_denormal_adam_moments_is_unchanged_by_the_flush(monkeypatch):
-    plain, flushed = _run(False, monkeypatch), _run(True, monkeypatch)
+    assert VectorDQNTrainer.flush_denormal_floats  # the gridworld learner flushes by default
+    flushed, plain = _run(None, monkeypatch), _run(False, monkeypatch)
     # dead ReLU units' first moments decay into the denormal range: the flush has work to do
     assert _denormals(plain.learner.optimizer.exp_avgs) > 0
     assert _denormals(flushed.learner.optimizer.exp_avgs) == 0
