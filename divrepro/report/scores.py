@@ -140,30 +140,29 @@ def human_normalised(score: float, game: str) -> float:
 
 
 def atari_aggregate(runs: list[Run], reps: int = 2000, seed: int = 0) -> pd.DataFrame:
-    """IQM of human-normalised last-10 returns across games, per method, with 95% stratified
-    bootstrap CIs (rliable). Each method is aggregated over the games it has runs on (the
-    ``games`` column says how many), its seed count cut to its smallest over those games
-    (rliable wants a full runs x games matrix)."""
-    scores: dict[str, dict[str, list[float]]] = {}
-    budgets: dict[str, set[int]] = {}
+    """IQM of human-normalised last-10 returns across games, per method and budget (runs of
+    different lengths are never pooled), with 95% stratified bootstrap CIs (rliable). Each row
+    is aggregated over the games that method has runs on at that budget (the ``games`` column
+    says how many), its seed count cut to its smallest over those games (rliable wants a full
+    runs x games matrix)."""
+    scores: dict[tuple[str, int], dict[str, list[float]]] = {}
     for run in runs:
         game = run.spec.get("env", {}).get("game")
         last10 = run.result.get("last10_return")
         if run.section != "atari" or game not in ATARI_REFERENCE or last10 is None:
             continue
-        scores.setdefault(run.method, {}).setdefault(game, []).append(
+        key = (run.method, int(run.result.get("steps", 0)))
+        scores.setdefault(key, {}).setdefault(game, []).append(
             human_normalised(float(last10), game))
-        budgets.setdefault(run.method, set()).add(int(run.result.get("steps", 0)))
     rows = []
-    for method, by_game in sorted(scores.items()):
+    for (method, steps), by_game in sorted(scores.items()):
         games = sorted(by_game)
         n = min(len(v) for v in by_game.values())
         matrix = np.array([[by_game[g][k] for g in games] for k in range(n)])  # (runs, games)
         point, interval = _iqm_with_ci(matrix, reps, seed)
         rows.append({"method": method, "label": METHOD_LABELS.get(method, method),
                      "games": len(games), "seeds": n, "iqm": point, "ci_low": interval[0],
-                     "ci_high": interval[1],
-                     "steps": ", ".join(f"{b:,}" for b in sorted(budgets[method]))})
+                     "ci_high": interval[1], "steps": steps})
     return pd.DataFrame(rows)
 
 
@@ -187,5 +186,5 @@ def aggregate_markdown(df: pd.DataFrame) -> str:
              "|---|---|---|---|---|---|"]
     for r in df.itertuples():
         lines.append(f"| {r.label} | {r.games} | {r.seeds} | {r.iqm:.3f} | "
-                     f"[{r.ci_low:.3f}, {r.ci_high:.3f}] | {r.steps} |")
+                     f"[{r.ci_low:.3f}, {r.ci_high:.3f}] | {r.steps:,} |")
     return "\n".join(lines)

@@ -86,6 +86,14 @@ def test_atari_aggregate_iqm_matches_hand_value():
     assert row["ci_low"] <= 0.15 <= row["ci_high"]
 
 
+def test_atari_aggregate_keeps_budgets_apart():
+    short = [_fake("Freeway", "a2c", k, 0.0) for k in range(2)]
+    long = Run(Path("."), short[0].spec, pd.DataFrame(), {"last10_return": 29.6, "steps": 1000})
+    agg = atari_aggregate([*short, long], reps=50)
+    assert list(agg["steps"]) == [100, 1000] and list(agg["seeds"]) == [2, 1]
+    assert list(agg["iqm"]) == pytest.approx([0.0, 1.0])
+
+
 @pytest.mark.parametrize("family", ["dqn", "a2c"])
 def test_resume_continues_from_a_checkpoint(family):
     if family == "dqn":
