@@ -38,6 +38,8 @@ class Claim:
     evidence: str
 
 
+MIN_SEEDS = 2  # per method in a stratum, for an interval over seeds to mean anything
+
 def verdict_of_interval(lo: float, hi: float) -> str:
     """Our verdict on "Div beats the baseline" from the 95% CI of Div minus baseline."""
     if lo > 0:
@@ -55,6 +57,12 @@ def pooled_claim(section: str, claim: str, strata: list[tuple[np.ndarray, np.nda
     ``inactive``" when no stratum is left."""
     if not strata:
         return Claim(section, claim, "-", f"not a test: {inactive}", budget, seeds, evidence)
+    # a stratum with one seed on a side has no seed-to-seed spread: its bootstrap interval
+    # has zero width and would "decide" anything, so it takes no part in a verdict
+    strata = [(a, b) for a, b in strata if min(len(a), len(b)) >= MIN_SEEDS]
+    if not strata:
+        return Claim(section, claim, "-", f"undecided: fewer than {MIN_SEEDS} seeds per method",
+                     budget, seeds, evidence)
     est, lo, hi = stratified_diff_ci(strata)
     p = stratified_permutation_p(strata)
     stat = (f"{what}: {est:+.{digits}f} (95% CI {lo:+.{digits}f}, {hi:+.{digits}f}), "
