@@ -38,7 +38,10 @@ class Claim:
     evidence: str
 
 
-MIN_SEEDS = 2  # per method in a stratum, for an interval over seeds to mean anything
+# per method in a stratum. With 2 a side the bootstrap of a mean takes only 3 values per side,
+# so its interval is too narrow, and no permutation p can fall below 1/6; 3 a side is the
+# least at which the permutation p can reach 0.05 (1 of 20 splits)
+MIN_SEEDS = 3
 
 def verdict_of_interval(lo: float, hi: float) -> str:
     """Our verdict on "Div beats the baseline" from the 95% CI of Div minus baseline."""
@@ -57,8 +60,8 @@ def pooled_claim(section: str, claim: str, strata: list[tuple[np.ndarray, np.nda
     ``inactive``" when no stratum is left."""
     if not strata:
         return Claim(section, claim, "-", f"not a test: {inactive}", budget, seeds, evidence)
-    # a stratum with one seed on a side has no seed-to-seed spread: its bootstrap interval
-    # has zero width and would "decide" anything, so it takes no part in a verdict
+    # a stratum with too few seeds on a side (one has no spread at all: a zero-width interval)
+    # would "decide" anything, so it takes no part in a verdict
     strata = [(a, b) for a, b in strata if min(len(a), len(b)) >= MIN_SEEDS]
     if not strata:
         return Claim(section, claim, "-", f"undecided: fewer than {MIN_SEEDS} seeds per method",

@@ -224,14 +224,17 @@ def test_freeway_claim_on_first_points_from_active_div_cells_only():
     assert rea.verdict.startswith("not a test") and "(inactive)" in rea.evidence
 
 
-def test_a_claim_with_one_seed_per_method_gets_no_verdict():
-    """One seed a side has no spread: its zero-width interval must not decide the claim."""
+@pytest.mark.parametrize("n", [1, 2])
+def test_a_claim_with_fewer_than_three_seeds_per_method_gets_no_verdict(n):
+    """One or two seeds a side: an interval that "decides" while no permutation p can fall
+    below 1/6 must not give a verdict (every Div seed scores at once, no A2C seed ever)."""
     from divrepro.report.summary import atari_claims
 
-    runs = [_freeway_run("div-a2c-pro", 0, [1.0] * 10, 0.5), _freeway_run("a2c", 0, [0.0] * 10)]
+    runs = ([_freeway_run("div-a2c-pro", s, [1.0] * 10, 0.5) for s in range(n)]
+            + [_freeway_run("a2c", s, [0.0] * 10) for s in range(3)])
     (pro,) = [c for c in atari_claims(runs) if "(Pro)" in c.claim]
-    assert pro.verdict == "undecided: fewer than 2 seeds per method" and pro.statistic == "-"
-    assert "Vanilla-A2C none; Div-A2C (Pro) 100K" in pro.evidence
+    assert pro.verdict == "undecided: fewer than 3 seeds per method" and pro.statistic == "-"
+    assert "Vanilla-A2C none, none, none; Div-A2C (Pro) 100K" in pro.evidence
 
 
 def test_atari_scores_show_the_first_point_on_freeway():
