@@ -43,6 +43,7 @@ class Claim:
 # least at which the permutation p can reach 0.05 (1 of 20 splits)
 MIN_SEEDS = 3
 
+
 def verdict_of_interval(lo: float, hi: float) -> str:
     """Our verdict on "Div beats the baseline" from the 95% CI of Div minus baseline."""
     if lo > 0:
@@ -56,8 +57,9 @@ def pooled_claim(section: str, claim: str, strata: list[tuple[np.ndarray, np.nda
                  what: str, digits: int, inactive: str, budget: str, seeds: str,
                  evidence: str) -> Claim:
     """The verdict on ``claim`` from the (Div, baseline) seed values of its active strata:
-    the stratified bootstrap CI of the difference and the permutation p; "not a test:
-    ``inactive``" when no stratum is left."""
+    the stratified bootstrap CI of the difference and the permutation p, from the strata with
+    at least MIN_SEEDS seeds a side; "not a test: ``inactive``" when no active stratum is
+    left, "undecided" when none of them has enough seeds."""
     if not strata:
         return Claim(section, claim, "-", f"not a test: {inactive}", budget, seeds, evidence)
     # a stratum with too few seeds on a side (one has no spread at all: a zero-width interval)

@@ -14,10 +14,6 @@ from divrepro.sections.gridworld import encode_coordinates
 DENORMAL = 1e-39  # below float32's smallest normal, 1.18e-38
 
 
-def _flushing() -> bool:
-    return (torch.tensor([DENORMAL]) * 1.0).item() == 0.0
-
-
 def _supported() -> bool:
     supported = torch.set_flush_denormal(True)
     torch.set_flush_denormal(False)
@@ -29,13 +25,13 @@ needs_flags = pytest.mark.skipif(not _supported(), reason="this CPU has no FTZ/D
 
 @needs_flags
 def test_flush_denormals_zeroes_them_inside_the_block_only():
-    assert not _flushing() and not denormals_flushed()  # nothing earlier left the flags on
+    assert not denormals_flushed()  # nothing earlier left the flags on
     with flush_denormals():
-        assert _flushing() and denormals_flushed()
+        assert denormals_flushed()
         assert np.float32(DENORMAL) * np.float32(1.0) == 0.0  # numpy in this thread too
-    assert not _flushing()
+    assert not denormals_flushed()
     with flush_denormals(False):
-        assert not _flushing()
+        assert not denormals_flushed()
 
 
 @needs_flags
@@ -43,18 +39,18 @@ def test_flush_denormals_restores_the_state_it_found():
     with flush_denormals():
         with flush_denormals():
             pass
-        assert _flushing()  # an inner block leaves the outer one flushing
-    assert not _flushing()
+        assert denormals_flushed()  # an inner block leaves the outer one flushing
+    assert not denormals_flushed()
     torch.set_flush_denormal(True)
     try:
         with flush_denormals():
             pass
-        assert _flushing()  # set before the block: still set after it
+        assert denormals_flushed()  # set before the block: still set after it
     finally:
         torch.set_flush_denormal(False)
     with pytest.raises(RuntimeError), flush_denormals():
         raise RuntimeError
-    assert not _flushing()
+    assert not denormals_flushed()
 
 
 def _denormals(tensors: list[torch.Tensor]) -> int:
