@@ -10,7 +10,8 @@ A run's *active share* is the share of its updates, within its exploration phase
 :data:`PHASE` = 30% of its env steps), that fall in active windows. A cell (a method on a
 setting, over its seeds) is *active* when the median of its seeds' active shares is at least
 :data:`CELL_ACTIVE_MIN` (0.5); otherwise it is "inactive: not a test of the method", and no
-verdict on the paper's method is drawn from it.
+verdict on the paper's method is drawn from it. Nor is one drawn from a cell whose runs (all
+or some) logged no diagnostics: "no diagnostics: not a test of the method".
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ FLOOR_SHARE_MAX = 0.5
 PHASE = 0.3
 CELL_ACTIVE_MIN = 0.5
 INACTIVE = "inactive: not a test of the method"
+NOT_LOGGED = "no diagnostics: not a test of the method"
 
 
 def window_active(grad_share: np.ndarray, floor_share: np.ndarray) -> np.ndarray:
@@ -76,9 +78,15 @@ def _phase_windows(progress: pd.DataFrame, total_steps: int, phase: float
 
 def cell_activity(shares: list[float | None]) -> tuple[float | None, bool | None]:
     """(median active share over seeds, whether the cell is active); (None, None) without
-    diagnostics."""
+    diagnostics.
+
+    A cell some of whose seeds logged no diagnostics gets the median of those that did and
+    activity None (unknown): the logged seeds must not decide for the others.
+    """
     known = [s for s in shares if s is not None]
     if not known:
         return None, None
     median = float(np.median(known))
+    if len(known) < len(shares):
+        return median, None
     return median, median >= CELL_ACTIVE_MIN

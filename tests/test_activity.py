@@ -39,6 +39,8 @@ def test_cell_activity_is_the_median_seed():
     assert cell_activity([0.9, 0.2, 0.6]) == (0.6, True)
     assert cell_activity([0.9, 0.2, 0.1]) == (0.2, False)
     assert cell_activity([None]) == (None, None)
+    # seeds without diagnostics beside logged ones: the logged seeds do not decide
+    assert cell_activity([0.9, None, 0.8]) == (pytest.approx(0.85), None)
 
 
 @pytest.mark.parametrize("members", [True, False])

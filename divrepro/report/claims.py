@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from divrepro.activity import INACTIVE, cell_activity
+from divrepro.activity import INACTIVE, NOT_LOGGED, cell_activity
 from divrepro.paper import TABLE1
 from divrepro.report.load import Run
 from divrepro.stats import (
@@ -73,6 +73,14 @@ def verdict(
     return "not"
 
 
+def _verdict_if_tested(ours: np.ndarray, paper: float, column_ours: dict[str, float],
+                       column_paper: dict[str, float], method: str, active: bool | None) -> str:
+    """:func:`verdict`, except for a Div-DQN cell not shown to be active (activity.py)."""
+    if method == "div-dqn" and active is not True:
+        return INACTIVE if active is False else NOT_LOGGED
+    return verdict(ours, paper, column_ours, column_paper, method)
+
+
 def verdict_frame(runs: list[Run], reading: str = "scaled") -> pd.DataFrame:
     values = seed_values(runs, reading)
     active = cell_active(runs, reading)
@@ -90,8 +98,8 @@ def verdict_frame(runs: list[Run], reading: str = "scaled") -> pd.DataFrame:
         lo, hi = bootstrap_ci(ours)
         rows.append({"reward": reward, "size": size, "method": method, "n_seeds": len(ours),
                      "ours": ours.mean(), "ci_lo": lo, "ci_hi": hi, "paper": paper,
-                     "verdict": (INACTIVE if active.get((reward, size, method)) is False
-                                 else verdict(ours, paper, col_ours, col_paper, method))})
+                     "verdict": _verdict_if_tested(ours, paper, col_ours, col_paper, method,
+                                                   active.get((reward, size, method)))})
     return pd.DataFrame(rows)
 
 
@@ -121,13 +129,13 @@ def claim_frame(runs: list[Run], reading: str = "scaled") -> pd.DataFrame:
 def sparse_strata(runs: list[Run], baseline: str, reading: str = "scaled", reward: str = "sparse"
                   ) -> list[tuple[np.ndarray, np.ndarray]]:
     """(Div-DQN, baseline) seed values of each size of the ``reward`` grids (the sparse ones
-    unless told) whose Div-DQN term was active."""
+    unless told) whose Div-DQN term was shown active (a cell without diagnostics is left out)."""
     values = seed_values(runs, reading)
     active = cell_active(runs, reading)
     return [(values[(reward, s, "div-dqn")], values[(reward, s, baseline)])
             for s in sorted({k[1] for k in values if k[0] == reward})
             if (reward, s, "div-dqn") in values and (reward, s, baseline) in values
-            and active.get((reward, s, "div-dqn")) is not False]
+            and active.get((reward, s, "div-dqn")) is True]
 
 
 def stratified_permutation_p(strata: list[tuple[np.ndarray, np.ndarray]],
@@ -154,7 +162,8 @@ def claims_markdown(runs: list[Run]) -> str:
            "paper's value is inside our 95% bootstrap CI over seeds; *partly* if not, but the "
            "paper's ordering holds (Div-DQN best in its column, or a baseline not above "
            "Div-DQN); *not* otherwise. A Div-DQN cell whose diversity term was inactive "
-           f"(activity.py) gets '{INACTIVE}' instead, and stays out of the pooled test.", ""]
+           f"(activity.py) gets '{INACTIVE}' instead, one without diagnostics "
+           f"'{NOT_LOGGED}', and neither enters the pooled test.", ""]
     for reading in readings(runs):
         v = verdict_frame(runs, reading)
         c = claim_frame(runs, reading)

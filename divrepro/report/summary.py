@@ -99,8 +99,8 @@ def gridworld_claims(runs: list[Run]) -> list[Claim]:
                                else " (no diagnostics)"))
                 claim = f"{words.format(base=label)} ({reading} input)"
                 out.append(pooled_claim("gridworld", claim, strata, f"Div-DQN minus {label}", 3,
-                                        "the diversity term was inactive", budget, seeds,
-                                        evidence))
+                                        "the diversity term was inactive or not logged",
+                                        budget, seeds, evidence))
     return out
 
 

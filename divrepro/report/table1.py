@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from divrepro.activity import CELL_ACTIVE_MIN, INACTIVE, cell_activity
+from divrepro.activity import CELL_ACTIVE_MIN, INACTIVE, NOT_LOGGED, cell_activity
 from divrepro.paper import METHOD_LABELS, TABLE1
 from divrepro.report.load import Run
 from divrepro.sections.gridworld import SIZES as GRIDWORLD_SIZES
@@ -75,6 +75,8 @@ def _cell(row: pd.Series) -> str:
         ours += f" ({INACTIVE}; active share {row['active_share']:.2f})"
     elif row["active"] is True:
         ours += f" (active share {row['active_share']:.2f})"
+    elif row["n_seeds"] and str(row["method"]).startswith("div-"):  # runs, some unlogged
+        ours += f" ({NOT_LOGGED})"
     return f"{ours} [paper {paper}]"
 
 
@@ -84,7 +86,8 @@ def table1_markdown(df: pd.DataFrame) -> str:
            "average (n = seeds); the paper's value in brackets. '-' = no runs. A Div cell shows "
            "the median active share of its seeds (the share of exploration-phase updates in "
            f"which the diversity term was active, activity.py); below {CELL_ACTIVE_MIN} it is "
-           f"marked '{INACTIVE}'.",
+           f"marked '{INACTIVE}'; one whose runs (all or some) logged no diagnostics "
+           f"'{NOT_LOGGED}'.",
            ""]
     for reading, reward in ((r, w) for r in df["reading"].unique() for w in REWARD_ORDER):
         part = df[(df.reward == reward) & (df.reading == reading)]

@@ -76,6 +76,43 @@ def merge(states: list[dict[str, Any]]) -> dict[str, Any]:
     return {"shared": shared, "per_seed": cat([s["per_seed"] for s in states])}
 
 
+def tensor_digest(per_seed: dict[str, Any], k: int) -> str:
+    """sha256 (hex) of seed index ``k``'s torch tensors in a trainer's per-seed state: its
+    networks and optimiser moments, not its numpy replay or logs. Two runs with the same
+    digest end with bit-identical learners, which their logs alone cannot show when no
+    episode ended (Atari's smoke budget). Leaves follow :func:`split`'s layout."""
+    h = hashlib.sha256()
+
+    def feed(key: str, t: torch.Tensor) -> None:
+        h.update(f"{key}:{t.dtype}:{tuple(t.shape)};".encode())
+        h.update(t.detach().cpu().contiguous().reshape(-1).view(torch.uint8).numpy().tobytes())
+
+    def whole(node: Any, key: str) -> None:  # inside one seed's own (unstacked) state
+        if isinstance(node, dict):
+            for name in sorted(node):
+                whole(node[name], f"{key}/{name}")
+        elif isinstance(node, (list, tuple)):
+            for i, item in enumerate(node):
+                whole(item, f"{key}/{i}")
+        elif isinstance(node, torch.Tensor):
+            feed(key, node)
+
+    def stacked(node: Any, key: str) -> None:  # seeds on the first axis
+        if isinstance(node, dict):
+            for name in sorted(node):
+                stacked(node[name], f"{key}/{name}")
+        elif isinstance(node, torch.Tensor):
+            feed(key, node[k : k + 1])
+        elif isinstance(node, list) and node and isinstance(node[0], torch.Tensor):
+            for i, t in enumerate(node):
+                feed(f"{key}/{i}", t[k : k + 1])
+        elif isinstance(node, list) and len(node) > k:
+            whole(node[k], key)
+
+    stacked({name: v for name, v in per_seed.items() if name != "rows"}, "")
+    return h.hexdigest()
+
+
 def encode(state: dict[str, Any]) -> bytes:
     buf = io.BytesIO()
     torch.save(state, buf)

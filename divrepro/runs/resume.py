@@ -33,6 +33,8 @@ class Trainer(Protocol):
 
     def state_dict(self) -> dict[str, Any]: ...
 
+    def seed_state(self) -> dict[str, Any]: ...
+
     def load_state_dict(self, state: dict[str, Any]) -> None: ...
 
 
@@ -107,7 +109,12 @@ def finish_runs(
     trainer: Trainer, paths: list[Path], total_steps: int, batched: int,
     extra: Callable[[int, Path], None] | None = None,
 ) -> None:
-    """Write progress.csv, section extras and result.json (last), then drop the checkpoints."""
+    """Write progress.csv, section extras and result.json (last), then drop the checkpoints.
+
+    result.json records each seed's ``learner_sha256`` (checkpoint.tensor_digest), so two
+    runs can be checked for bit-identical learners after their checkpoints are gone.
+    """
+    per_seed = trainer.seed_state()
     for k, path in enumerate(paths):
         runs.write_progress(path, trainer.rows[k],
                             getattr(trainer, "columns", runs.PROGRESS_COLUMNS))
@@ -118,6 +125,7 @@ def finish_runs(
             "wall_time_s": round(trainer.elapsed, 2),
             "batched_seeds": batched,
             "steps_per_s": round(total_steps / max(trainer.elapsed, 1e-9), 1),
+            "learner_sha256": checkpoint.tensor_digest(per_seed, k),
         })
         checkpoint.remove(path)
         runs.append_history(path, "finish", trainer.step)

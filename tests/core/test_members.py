@@ -77,8 +77,10 @@ def test_schedules_by_hand():
     alpha = sch.next_alpha(np.array([1.0, 1.0, 0.5, 2.0, 2.0]), np.zeros(5), 750)
     # Eq. 8 up (D = 0 <= delta), Eq. 8 up, fixed, linear half-way, Eq. 8 up but capped at 2
     assert alpha.tolist() == pytest.approx([1.01, 1.01, 0.5, 1.0, 2.0])
-    # delta = 0 for the last member: D = 0.1 > 0, so alpha falls, floored at 0.25
-    assert sch.next_alpha(np.full(5, 0.25), np.full(5, 0.1), 0)[4] == 0.25
+    # delta = 0 for the last member: D = 0.1 > 0, so alpha falls (Eq. 8: 0.5 x 0.99), and from
+    # just above the floor it would fall below 0.25 (0.252 x 0.99 = 0.2495): floored there
+    assert sch.next_alpha(np.full(5, 0.5), np.full(5, 0.1), 0)[4] == pytest.approx(0.495)
+    assert sch.next_alpha(np.full(5, 0.252), np.full(5, 0.1), 0)[4] == 0.25
 
 
 def test_members_must_share_the_rest():

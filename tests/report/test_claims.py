@@ -6,10 +6,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from divrepro.activity import INACTIVE
+from divrepro.activity import INACTIVE, NOT_LOGGED
 from divrepro.report.claims import claim_frame, sparse_strata, verdict, verdict_frame
 from divrepro.report.load import Run
-from divrepro.report.table1 import table1_frame
+from divrepro.report.summary import gridworld_claims
+from divrepro.report.table1 import table1_frame, table1_markdown
 from divrepro.stats import bootstrap_ci
 
 
@@ -53,6 +54,30 @@ def test_inactive_div_cells_get_no_verdict_and_leave_the_pooled_test():
     assert verdict_frame(active).set_index(["reward", "size", "method"]).loc[
         ("sparse", 50, "div-dqn"), "verdict"] == "reproduced"
     assert len(sparse_strata(active, "dqn")) == 1
+
+
+def test_div_cells_without_diagnostics_get_no_verdict_and_leave_the_pooled_test():
+    """A Div-DQN cell far above its baselines, but with no diagnostics in some or all of its
+    seeds, is no test of the method: no Table 1 verdict, no stratum, no pooled claim."""
+    base = (_cell("dqn", [0.0, 0.1, 0.0, 0.1, 0.0])
+            + _cell("noisy-dqn", [0.1, 0.0, 0.1, 0.0, 0.1]))
+    unlogged = _cell("div-dqn", [1.0, 0.9, 1.0, 0.9, 1.0])
+    partly = unlogged[:2] + [_run("div-dqn", "sparse", 50, k, 1.0, 0.5) for k in range(2, 5)]
+    for div in (unlogged, partly):
+        runs = base + div
+        v = verdict_frame(runs).set_index(["reward", "size", "method"])
+        assert v.loc[("sparse", 50, "div-dqn"), "verdict"] == NOT_LOGGED
+        assert sparse_strata(runs, "dqn") == [] and sparse_strata(runs, "noisy-dqn") == []
+        sparse = [c for c in gridworld_claims(runs) if "sparse" in c.claim]
+        assert sparse and all(c.verdict.startswith("not a test") for c in sparse)
+        assert f"({NOT_LOGGED})" in table1_markdown(table1_frame(runs))
+    # a cell with no runs at all is '-', not "no diagnostics"
+    assert f"({NOT_LOGGED})" not in table1_markdown(table1_frame(base))
+    # the same cell with every seed logged and active is a test, and here supports the claim
+    logged = base + [_run("div-dqn", "sparse", 50, k, v, 0.5)
+                     for k, v in enumerate([1.0, 0.9, 1.0, 0.9, 1.0])]
+    assert len(sparse_strata(logged, "dqn")) == 1
+    assert all(c.verdict == "supported" for c in gridworld_claims(logged) if "sparse" in c.claim)
 
 
 def test_table1_keeps_the_readings_apart_with_active_shares():

@@ -1,5 +1,6 @@
 """Sweeps: two at once over one runs directory, and a Ray sweep that survives a killed worker."""
 
+import json
 import os
 import secrets
 import shutil
@@ -30,6 +31,10 @@ def _sweep(runs: Path, *extra: str) -> list[str]:
 
 def _history(seed_dir: Path) -> list[str]:
     return [line.split()[2] for line in (seed_dir / "history.log").read_text().splitlines()]
+
+
+def _digest(seed_dir: Path) -> str:
+    return json.loads((seed_dir / "result.json").read_text())["learner_sha256"]
 
 
 def _progress(seed_dir: Path) -> pd.DataFrame:
@@ -163,4 +168,7 @@ def test_atari_sweep_on_a_local_ray_head(ray_head, tmp_path):
     assert _atari_sweep(ref, "--workers", "1").returncode == 0
     for method in ("dqn", "a2c"):
         rel = Path("atari/Freeway") / method / "seed-0"
+        # no Freeway episode ends within the smoke budget, so the logs are header-only: the
+        # learners' digests are what shows the Ray runs equal the local ones
         pd.testing.assert_frame_equal(_progress(runs / rel), _progress(ref / rel))
+        assert _digest(runs / rel) == _digest(ref / rel)

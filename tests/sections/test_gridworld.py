@@ -1,3 +1,5 @@
+import json
+
 import pandas as pd
 import pytest
 
@@ -8,6 +10,10 @@ def _progress(path):
     return pd.read_csv(path / "progress.csv").drop(columns="wall_time")
 
 
+def _digest(path):
+    return json.loads((path / "result.json").read_text())["learner_sha256"]
+
+
 def test_same_seed_same_progress(tmp_path):
     for method in ("dqn", "noisy-dqn", "div-dqn"):
         a = run_cell(tmp_path / "a", "deceptive", 10, method, [3], "smoke", steps=1_500)
@@ -15,6 +21,7 @@ def test_same_seed_same_progress(tmp_path):
         pa, pb = _progress(a[0].path), _progress(b[0].path)
         assert len(pa) > 5
         pd.testing.assert_frame_equal(pa, pb)
+        assert _digest(a[0].path) == _digest(b[0].path)
 
 
 @pytest.mark.parametrize("method", ["dqn", "noisy-dqn", "div-dqn"])
@@ -29,3 +36,6 @@ def test_lone_seed_reproduces_its_row_of_a_five_seed_cell(tmp_path, method):
         pa, pb = _progress(alone[0].path), _progress(batched[k].path)
         assert len(pa) > 10 and pa.step.max() > 3_000
         pd.testing.assert_frame_equal(pa, pb)
+        # the final networks and Adam moments too, bit for bit, and no two seeds alike
+        assert _digest(alone[0].path) == _digest(batched[k].path)
+    assert len({_digest(o.path) for o in batched}) == 5

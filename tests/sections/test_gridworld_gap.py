@@ -35,6 +35,11 @@ def test_gap_runs_record_their_variant_and_stay_out_of_section_tables(tmp_path):
     a, b = (pd.read_csv(tmp_path / v / "gridworld/sparse-50/dqn/seed-0/progress.csv")
             for v in ("table1", "baselines-2018"))
     assert len(a) == len(b) == 6  # 1,200 steps / the 200-step limit
+    # every episode times out with return 0 in both, so the logs agree; the learners must not
+    # (gamma 1 and a terminal time-out change every TD target from the first update on)
+    digest = {v: json.loads((tmp_path / v / "gridworld/sparse-50/dqn/seed-0/result.json")
+                            .read_text())["learner_sha256"] for v in ("table1", "baselines-2018")}
+    assert digest["table1"] != digest["baselines-2018"]
     with pytest.raises(Exception, match="no finished runs"):
         find_runs(tmp_path)
     df = gap_frame(find_runs(tmp_path, tuning=True))
