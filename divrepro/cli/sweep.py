@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from types import SimpleNamespace
 from typing import Annotated, Any
 
@@ -100,10 +101,14 @@ def atari_options(replay_size: int | None, prior_target: str | None,
     """``divrepro atari``'s --replay-size, --prior-target and --precision as cell options (none
     when left at the default)."""
     from divrepro.algos.a2c import PRIOR_TARGETS
-    from divrepro.core.precision import PRECISIONS
+    from divrepro.core.precision import PRECISIONS, cpu_has_native_bf16
 
     if precision is not None and precision not in PRECISIONS:
         raise UserError(f"unknown --precision {precision!r}; choose from {', '.join(PRECISIONS)}")
+    if precision == "bf16" and not cpu_has_native_bf16():
+        print("divrepro: warning: this CPU has no bf16 instructions (avx512_bf16 or AMX), so "
+              "--precision bf16 runs several times slower than fp32 on it; it pays on a GPU "
+              "or a CPU with them", file=sys.stderr)
 
     if replay_size is not None and replay_size < 1_000:
         raise UserError(f"--replay-size must be at least 1000, got {replay_size}")

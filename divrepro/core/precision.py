@@ -23,6 +23,18 @@ def check_precision(precision: str) -> None:
         raise ValueError(f"unknown precision {precision!r}; choose from {', '.join(PRECISIONS)}")
 
 
+def cpu_has_native_bf16() -> bool:
+    """Whether oneDNN finds bfloat16 instructions (avx512_bf16 or AMX) on this CPU.
+
+    Without them (an AVX2-only CPU) bf16 autocast on the CPU is emulated and runs several
+    times slower than fp32 (REPRODUCE.md, Atari "Precision"), so the CLI warns.
+    """
+    try:
+        return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+    except (AttributeError, RuntimeError):
+        return False
+
+
 def autocast(device: torch.device, precision: str) -> contextlib.AbstractContextManager:
     """The context the training forward passes run in: bf16 autocast, or nothing for fp32."""
     check_precision(precision)

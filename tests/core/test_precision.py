@@ -83,3 +83,16 @@ def test_a_gridworld_run_with_denormal_adam_moments_is_unchanged_by_the_flush(mo
         want = pd.DataFrame(plain.rows[k]).drop(columns="wall_time")
         pd.testing.assert_frame_equal(got, want)
     np.testing.assert_array_equal(plain.learner.alpha, flushed.learner.alpha)
+
+
+@pytest.mark.parametrize("native", [True, False])
+def test_bf16_on_a_cpu_without_bf16_instructions_warns(native, monkeypatch, capsys):
+    """Emulated bf16 (an AVX2-only CPU) is several times slower than fp32: the CLI says so."""
+    from divrepro.cli import sweep
+    from divrepro.core import precision
+
+    monkeypatch.setattr(precision, "cpu_has_native_bf16", lambda: native)
+    assert sweep.atari_options(None, None, "bf16") == {"precision": "bf16"}
+    assert ("no bf16 instructions" in capsys.readouterr().err) is not native
+    sweep.atari_options(None, None, "fp32")
+    assert capsys.readouterr().err == ""
