@@ -199,7 +199,7 @@ def atari(
     """Figs. 3 and 4: the DQN and A2C families on the Atari games (Sec. 4.3)."""
     train_named("atari", "--game", cells, run,
                 "Average (unclipped) return over the last ten training episodes", "{:.1f}",
-                **atari_options(replay_size, prior_target, precision))
+                **atari_options(replay_size, prior_target, precision, cells.device))
 
 
 def main() -> None:

@@ -89,7 +89,7 @@ def sweep_atari(
     from divrepro.runs.sweep import section_tasks
 
     check_sweep_args(launch, run.checkpoint_every)
-    options = atari_options(replay_size, prior_target, precision)
+    options = atari_options(replay_size, prior_target, precision, cells.device)
     pairs, seed_list = named_selection("atari", "--game", cells, run, options)
     run_sweep("atari", section_tasks("atari", pairs, seed_list, run.budget, run.steps,
                                      run.runs_dir.resolve(), run.checkpoint_every, cells.device,
@@ -97,15 +97,18 @@ def sweep_atari(
 
 
 def atari_options(replay_size: int | None, prior_target: str | None,
-                  precision: str | None = None) -> dict[str, Any]:
+                  precision: str | None = None, device: str = "cpu") -> dict[str, Any]:
     """``divrepro atari``'s --replay-size, --prior-target and --precision as cell options (none
-    when left at the default)."""
+    when left at the default). ``device`` (--device) only decides whether bf16 warns."""
+    import torch
+
     from divrepro.algos.a2c import PRIOR_TARGETS
     from divrepro.core.precision import PRECISIONS, cpu_has_native_bf16
 
     if precision is not None and precision not in PRECISIONS:
         raise UserError(f"unknown --precision {precision!r}; choose from {', '.join(PRECISIONS)}")
-    if precision == "bf16" and not cpu_has_native_bf16():
+    on_cpu = device == "cpu" or (device == "auto" and not torch.cuda.is_available())
+    if precision == "bf16" and on_cpu and not cpu_has_native_bf16():
         print("divrepro: warning: this CPU has no bf16 instructions (avx512_bf16 or AMX), so "
               "--precision bf16 runs several times slower than fp32 on it; it pays on a GPU "
               "or a CPU with them", file=sys.stderr)

@@ -24,15 +24,17 @@ def check_precision(precision: str) -> None:
 
 
 def cpu_has_native_bf16() -> bool:
-    """Whether oneDNN finds bfloat16 instructions (avx512_bf16 or AMX) on this CPU.
+    """Whether this CPU has bfloat16 instructions (avx512_bf16 or AMX tiles).
 
-    Without them (an AVX2-only CPU) bf16 autocast on the CPU is emulated and runs several
-    times slower than fp32 (REPRODUCE.md, Atari "Precision"), so the CLI warns.
+    Without them (an AVX2-only CPU, or AVX-512 without avx512_bf16) bf16 autocast on the CPU
+    is emulated and runs several times slower than fp32 (REPRODUCE.md, Atari throughput), so
+    the CLI warns.
     """
+    cpu = torch.cpu
     try:
-        return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
-    except (AttributeError, RuntimeError):
-        return False
+        return bool(cpu._is_avx512_bf16_supported() or cpu._is_amx_tile_supported())
+    except AttributeError:  # a torch without these probes: assume the instructions are there
+        return True
 
 
 def autocast(device: torch.device, precision: str) -> contextlib.AbstractContextManager:

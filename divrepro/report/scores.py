@@ -66,9 +66,10 @@ def _sparse(cell: str) -> bool:
 
 
 def _median_share(shares: pd.Series) -> float:
-    """A cell's active share: the median over its seeds that logged diagnostics (NaN if none)."""
-    median, _ = cell_activity([float(x) for x in shares if x is not None and x == x])
-    return np.nan if median is None else median
+    """A cell's active share: the median over its seeds, NaN unless every seed logged
+    diagnostics (activity.cell_activity: the logged seeds do not decide for the others)."""
+    median, active = cell_activity([None if x is None or x != x else float(x) for x in shares])
+    return np.nan if median is None or active is None else median
 
 
 def first_reward_step(run: Run) -> float:

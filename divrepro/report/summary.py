@@ -152,7 +152,8 @@ def _activity_note(runs: list[Run], share: float | None, active: bool | None) ->
     if share is None:
         return "no diagnostics"
     caps = [r.cap_share for r in runs if r.cap_share is not None]
-    return (f"{share:.2f}" + ("" if active else " (inactive)")
+    mark = {True: "", False: " (inactive)"}.get(active, " (not logged in every seed)")
+    return (f"{share:.2f}" + mark
             + (f" (alpha at its cap in {np.median(caps):.0%} of updates)" if caps else ""))
 
 

@@ -78,9 +78,10 @@ def merge(states: list[dict[str, Any]]) -> dict[str, Any]:
 
 def tensor_digest(per_seed: dict[str, Any], k: int) -> str:
     """sha256 (hex) of seed index ``k``'s torch tensors in a trainer's per-seed state: its
-    networks and optimiser moments, not its numpy replay or logs. Two runs with the same
-    digest end with bit-identical learners, which their logs alone cannot show when no
-    episode ended (Atari's smoke budget). Leaves follow :func:`split`'s layout."""
+    networks and optimiser moments (and A2C's torch generators), not its numpy or float state
+    (replay, alpha, numpy generators) or logs. Two runs with the same digest end with
+    bit-identical networks and moments, which their logs alone cannot show when no episode
+    ended (Atari's smoke budget). Leaves follow :func:`split`'s layout."""
     h = hashlib.sha256()
 
     def feed(key: str, t: torch.Tensor) -> None:

@@ -1,5 +1,7 @@
 """Denormals flushed to zero while the gridworld trains: faster, and the same results."""
 
+import os
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -95,4 +97,15 @@ def test_bf16_on_a_cpu_without_bf16_instructions_warns(native, monkeypatch, caps
     assert sweep.atari_options(None, None, "bf16") == {"precision": "bf16"}
     assert ("no bf16 instructions" in capsys.readouterr().err) is not native
     sweep.atari_options(None, None, "fp32")
+    sweep.atari_options(None, None, "bf16", device="cuda")  # bf16 pays on a GPU: no warning
     assert capsys.readouterr().err == ""
+
+
+def test_native_bf16_is_the_cpus_bf16_instructions():
+    """avx512_bf16 or AMX, read from torch's CPU probes (not oneDNN's AVX-512 check)."""
+    from divrepro.core.precision import cpu_has_native_bf16
+
+    flags = open("/proc/cpuinfo").read().split() if os.path.exists("/proc/cpuinfo") else None
+    if flags is None:
+        pytest.skip("no /proc/cpuinfo to read the CPU's flags from")
+    assert cpu_has_native_bf16() == ("avx512_bf16" in flags or "amx_tile" in flags)

@@ -286,3 +286,11 @@ def test_atari_curves_keep_budgets_apart(tmp_path, monkeypatch):
     monkeypatch.setattr(figures, "panel_grid", lambda n, size: panels.append(n) or real(n, size))
     paths = figures.atari_curves(runs, tmp_path)
     assert [p.name for p in paths] == ["atari_a2c_curves.png"] and panels == [2]
+
+
+def test_score_tables_show_no_active_share_for_a_partly_logged_cell():
+    from divrepro.report.scores import _median_share
+
+    assert _median_share(pd.Series([0.9, 0.8])) == pytest.approx(0.85)
+    assert np.isnan(_median_share(pd.Series([0.9, np.nan, 0.8])))
+    assert np.isnan(_median_share(pd.Series([None, None], dtype=object)))
