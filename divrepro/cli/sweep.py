@@ -100,14 +100,13 @@ def atari_options(replay_size: int | None, prior_target: str | None,
                   precision: str | None = None, device: str = "cpu") -> dict[str, Any]:
     """``divrepro atari``'s --replay-size, --prior-target and --precision as cell options (none
     when left at the default). ``device`` (--device) only decides whether bf16 warns."""
-    import torch
-
     from divrepro.algos.a2c import PRIOR_TARGETS
+    from divrepro.core.device import resolve_device
     from divrepro.core.precision import PRECISIONS, cpu_has_native_bf16
 
     if precision is not None and precision not in PRECISIONS:
         raise UserError(f"unknown --precision {precision!r}; choose from {', '.join(PRECISIONS)}")
-    on_cpu = device == "cpu" or (device == "auto" and not torch.cuda.is_available())
+    on_cpu = device == "cpu" or (device == "auto" and resolve_device("auto").type == "cpu")
     if precision == "bf16" and on_cpu and not cpu_has_native_bf16():
         print("divrepro: warning: this CPU has no bf16 instructions (avx512_bf16 or AMX), so "
               "--precision bf16 runs several times slower than fp32 on it; it pays on a GPU "

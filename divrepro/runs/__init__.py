@@ -45,6 +45,11 @@ def read_last10(path: Path) -> float | None:
     return json.loads((path / "result.json").read_text()).get("last10_return")
 
 
+def read_learner_digest(path: Path) -> str | None:
+    """A finished run's ``learner_sha256`` (runs/checkpoint.tensor_digest); None if older."""
+    return json.loads((path / "result.json").read_text()).get("learner_sha256")
+
+
 def seed_dir(runs_dir: Path, section: str, cell: str, method: str, seed: int) -> Path:
     return Path(runs_dir) / section / cell / method / f"seed-{seed}"
 

@@ -84,33 +84,26 @@ def tensor_digest(per_seed: dict[str, Any], k: int) -> str:
     ended (Atari's smoke budget). Leaves follow :func:`split`'s layout."""
     h = hashlib.sha256()
 
-    def feed(key: str, t: torch.Tensor) -> None:
-        h.update(f"{key}:{t.dtype}:{tuple(t.shape)};".encode())
-        h.update(t.detach().cpu().contiguous().reshape(-1).view(torch.uint8).numpy().tobytes())
-
-    def whole(node: Any, key: str) -> None:  # inside one seed's own (unstacked) state
+    def walk(node: Any, key: str, stacked: bool) -> None:
+        """``stacked``: seeds on the first axis (take row k); else inside seed k's own state."""
         if isinstance(node, dict):
             for name in sorted(node):
-                whole(node[name], f"{key}/{name}")
+                walk(node[name], f"{key}/{name}", stacked)
+        elif isinstance(node, torch.Tensor):
+            t = node[k : k + 1] if stacked else node
+            h.update(f"{key}:{t.dtype}:{tuple(t.shape)};".encode())
+            h.update(t.detach().cpu().contiguous().reshape(-1).view(torch.uint8).numpy().tobytes())
         elif isinstance(node, (list, tuple)):
-            for i, item in enumerate(node):
-                whole(item, f"{key}/{i}")
-        elif isinstance(node, torch.Tensor):
-            feed(key, node)
+            if not stacked:
+                for i, item in enumerate(node):
+                    walk(item, f"{key}/{i}", False)
+            elif node and isinstance(node[0], torch.Tensor):  # one stacked tensor per parameter
+                for i, t in enumerate(node):
+                    walk(t, f"{key}/{i}", True)
+            elif len(node) > k:  # one entry per seed
+                walk(node[k], key, False)
 
-    def stacked(node: Any, key: str) -> None:  # seeds on the first axis
-        if isinstance(node, dict):
-            for name in sorted(node):
-                stacked(node[name], f"{key}/{name}")
-        elif isinstance(node, torch.Tensor):
-            feed(key, node[k : k + 1])
-        elif isinstance(node, list) and node and isinstance(node[0], torch.Tensor):
-            for i, t in enumerate(node):
-                feed(f"{key}/{i}", t[k : k + 1])
-        elif isinstance(node, list) and len(node) > k:
-            whole(node[k], key)
-
-    stacked({name: v for name, v in per_seed.items() if name != "rows"}, "")
+    walk({name: v for name, v in per_seed.items() if name != "rows"}, "", True)
     return h.hexdigest()
 
 

@@ -1,6 +1,5 @@
 """Sweeps: two at once over one runs directory, and a Ray sweep that survives a killed worker."""
 
-import json
 import os
 import secrets
 import shutil
@@ -14,6 +13,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from divrepro.runs import read_learner_digest
 from divrepro.sections.gridworld import run_cell
 
 # Ray >= 2.61 requires token authentication for every cluster: a fresh token per test session,
@@ -31,10 +31,6 @@ def _sweep(runs: Path, *extra: str) -> list[str]:
 
 def _history(seed_dir: Path) -> list[str]:
     return [line.split()[2] for line in (seed_dir / "history.log").read_text().splitlines()]
-
-
-def _digest(seed_dir: Path) -> str:
-    return json.loads((seed_dir / "result.json").read_text())["learner_sha256"]
 
 
 def _progress(seed_dir: Path) -> pd.DataFrame:
@@ -171,4 +167,4 @@ def test_atari_sweep_on_a_local_ray_head(ray_head, tmp_path):
         # no Freeway episode ends within the smoke budget, so the logs are header-only: the
         # learners' digests are what shows the Ray runs equal the local ones
         pd.testing.assert_frame_equal(_progress(runs / rel), _progress(ref / rel))
-        assert _digest(runs / rel) == _digest(ref / rel)
+        assert read_learner_digest(runs / rel) == read_learner_digest(ref / rel)

@@ -1,17 +1,13 @@
-import json
 
 import pandas as pd
 import pytest
 
+from divrepro.runs import read_learner_digest
 from divrepro.sections.gridworld import run_cell
 
 
 def _progress(path):
     return pd.read_csv(path / "progress.csv").drop(columns="wall_time")
-
-
-def _digest(path):
-    return json.loads((path / "result.json").read_text())["learner_sha256"]
 
 
 def test_same_seed_same_progress(tmp_path):
@@ -21,7 +17,7 @@ def test_same_seed_same_progress(tmp_path):
         pa, pb = _progress(a[0].path), _progress(b[0].path)
         assert len(pa) > 5
         pd.testing.assert_frame_equal(pa, pb)
-        assert _digest(a[0].path) == _digest(b[0].path)
+        assert read_learner_digest(a[0].path) == read_learner_digest(b[0].path)
 
 
 @pytest.mark.parametrize("method", ["dqn", "noisy-dqn", "div-dqn"])
@@ -37,5 +33,5 @@ def test_lone_seed_reproduces_its_row_of_a_five_seed_cell(tmp_path, method):
         assert len(pa) > 10 and pa.step.max() > 3_000
         pd.testing.assert_frame_equal(pa, pb)
         # the final networks and Adam moments too, bit for bit, and no two seeds alike
-        assert _digest(alone[0].path) == _digest(batched[k].path)
-    assert len({_digest(o.path) for o in batched}) == 5
+        assert read_learner_digest(alone[0].path) == read_learner_digest(batched[k].path)
+    assert len({read_learner_digest(o.path) for o in batched}) == 5

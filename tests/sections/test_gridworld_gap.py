@@ -9,6 +9,7 @@ import pytest
 
 from divrepro.report.gap import gap_frame, write_gap
 from divrepro.report.load import find_runs
+from divrepro.runs import read_learner_digest
 from divrepro.sections import gridworld_gap as gap
 
 
@@ -37,8 +38,8 @@ def test_gap_runs_record_their_variant_and_stay_out_of_section_tables(tmp_path):
     assert len(a) == len(b) == 6  # 1,200 steps / the 200-step limit
     # every episode times out with return 0 in both, so the logs agree; the learners must not
     # (gamma 1 and a terminal time-out change every TD target from the first update on)
-    digest = {v: json.loads((tmp_path / v / "gridworld/sparse-50/dqn/seed-0/result.json")
-                            .read_text())["learner_sha256"] for v in ("table1", "baselines-2018")}
+    digest = {v: read_learner_digest(tmp_path / v / "gridworld/sparse-50/dqn/seed-0")
+              for v in ("table1", "baselines-2018")}
     assert digest["table1"] != digest["baselines-2018"]
     with pytest.raises(Exception, match="no finished runs"):
         find_runs(tmp_path)
