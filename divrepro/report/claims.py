@@ -3,7 +3,8 @@
 The rules were fixed before any full-budget result was seen (see REPRODUCE.md):
 - reproduced: |ours - paper| <= 0.1, or the paper's value lies in our 95% bootstrap CI;
 - partly: not reproduced, but the method's rank within its column (which of the three methods
-  is best) agrees with the paper's, or for a baseline both are at or below Div-DQN;
+  is best) agrees with the paper's, or for a baseline both are at or below Div-DQN (only a
+  Div-DQN cell shown active, activity.py, can rank a baseline so);
 - not: otherwise.
 The claim "Div-DQN beats DQN and Noisy-DQN on the sparse grids" is tested per cell with a
 bootstrap CI of the difference of means over seeds and a one-sided permutation test, and pooled
@@ -92,8 +93,11 @@ def verdict_frame(runs: list[Run], reading: str = "scaled") -> pd.DataFrame:
                          "ours": np.nan, "ci_lo": np.nan, "ci_hi": np.nan, "paper": paper,
                          "verdict": "no runs"})
             continue
+        # a Div-DQN cell that is not a test of the method cannot rank a baseline ("partly")
+        tested = {"dqn", "noisy-dqn"} | ({"div-dqn"} if active.get((reward, size, "div-dqn"))
+                                         is True else set())
         col_ours = {m: values[(reward, size, m)].mean() for m in ("dqn", "noisy-dqn", "div-dqn")
-                    if (reward, size, m) in values}
+                    if (reward, size, m) in values and (m in tested or m == method)}
         col_paper = {m: TABLE1[(reward, size, m)] for m in ("dqn", "noisy-dqn", "div-dqn")}
         lo, hi = bootstrap_ci(ours)
         rows.append({"reward": reward, "size": size, "method": method, "n_seeds": len(ours),
@@ -161,7 +165,8 @@ def claims_markdown(runs: list[Run]) -> str:
            "Verdict rules (fixed in advance): *reproduced* if |ours - paper| <= 0.1 or the "
            "paper's value is inside our 95% bootstrap CI over seeds; *partly* if not, but the "
            "paper's ordering holds (Div-DQN best in its column, or a baseline not above "
-           "Div-DQN); *not* otherwise. A Div-DQN cell whose diversity term was inactive "
+           "Div-DQN, when that Div-DQN cell is a test of the method); *not* otherwise. "
+           "A Div-DQN cell whose diversity term was inactive "
            f"(activity.py) gets '{INACTIVE}' instead, one without diagnostics "
            f"'{NOT_LOGGED}', and neither enters the pooled test.", ""]
     for reading in readings(runs):

@@ -50,6 +50,16 @@ def test_inactive_div_cells_get_no_verdict_and_leave_the_pooled_test():
     assert v.loc[("sparse", 50, "div-dqn"), "verdict"] == INACTIVE
     assert v.loc[("sparse", 50, "dqn"), "verdict"] == "reproduced"
     assert sparse_strata(runs, "dqn") == []
+    # a baseline far from the paper, below an inactive Div-DQN cell: "not", since the paper's
+    # ordering cannot be checked against a cell that did not test the method; "partly" once
+    # that cell is active
+    low = (_cell("dqn", [0.0, 0.0, 0.0]) + _cell("noisy-dqn", [0.4, 0.4, 0.4])
+           + _cell("div-dqn", [1.0, 1.0, 1.0], grad_share=0.001))
+    def dqn_verdict(cells: list) -> str:
+        return verdict_frame(cells).set_index(["reward", "size", "method"]).loc[
+            ("sparse", 50, "dqn"), "verdict"]
+    assert dqn_verdict(low) == "not"
+    assert dqn_verdict(low[:6] + _cell("div-dqn", [1.0, 1.0, 1.0], grad_share=0.5)) == "partly"
     active = runs[:6] + _cell("div-dqn", [1.0, 1.0, 1.0], grad_share=0.5)
     assert verdict_frame(active).set_index(["reward", "size", "method"]).loc[
         ("sparse", 50, "div-dqn"), "verdict"] == "reproduced"
