@@ -4,13 +4,17 @@
 # run uses one torch thread). Every run checkpoints every 100K steps, so rerunning this script
 # resumes where it stopped and skips finished runs. At the end the finished runs are exported
 # into results/freeway-1m/, which the report command in REPRODUCE.md reads.
+# PRECISION=fp32 on a CPU without bf16 instructions (AVX2 only), where bf16 is emulated and
+# about 7x slower: the committed Rea seed 2 and the three Pro seeds ran so (REPRODUCE.md says
+# which run used which precision).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 source scripts/python.sh
 RUNS=${RUNS:-runs/freeway-1m}
+PRECISION=${PRECISION:-bf16}
 run() {
-  divrepro atari --game Freeway --method "$1" --seed "$2" --steps 1000000 --precision bf16 \
+  divrepro atari --game Freeway --method "$1" --seed "$2" --steps 1000000 --precision "$PRECISION" \
     --device cpu --runs-dir "$RUNS" --checkpoint-every 100000
 }
 # the order the committed runs were made in: A2C and Rea first (the Rea term is active on
