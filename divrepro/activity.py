@@ -63,14 +63,20 @@ def cap_share(progress: pd.DataFrame, total_steps: int, phase: float = PHASE) ->
     return float((updates * cap).sum() / updates.sum())
 
 
+def logged_windows(progress: pd.DataFrame) -> pd.DataFrame | None:
+    """The rows that close a diagnostics window (one with updates); None without any."""
+    if "updates" not in progress.columns:
+        return None
+    rows = progress[pd.to_numeric(progress["updates"], errors="coerce").fillna(0) > 0]
+    return None if rows.empty else rows
+
+
 def _phase_windows(progress: pd.DataFrame, total_steps: int, phase: float
                    ) -> pd.DataFrame | None:
     """The windows with updates that end within the exploration phase (the first such window
     if none does); None for a run without diagnostics."""
-    if "updates" not in progress.columns:
-        return None
-    rows = progress[pd.to_numeric(progress["updates"], errors="coerce").fillna(0) > 0]
-    if rows.empty:
+    rows = logged_windows(progress)
+    if rows is None:
         return None
     in_phase = rows[rows["step"] <= phase * total_steps]
     return rows.iloc[:1] if in_phase.empty else in_phase

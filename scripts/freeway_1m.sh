@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Issue 13's Freeway test at 1M agent steps (REPRODUCE.md, "Freeway at 1M agent steps"): A2C,
-# Div-A2C (Rea) and Div-A2C (Pro), seeds 0-2, bf16 by default, in two lanes (one process per core; each
-# run uses one torch thread). Every run checkpoints every 100K steps, so rerunning this script
-# resumes where it stopped and skips finished runs. At the end the finished runs are exported
-# into results/freeway-1m/, which the report command in REPRODUCE.md reads.
+# Div-A2C (Rea) and Div-A2C (Pro), seeds 0-2, bf16 by default, in two lanes (one process per
+# core; each run uses one torch thread). Every run checkpoints every 100K steps, so rerunning
+# this script resumes where it stopped and skips finished runs. At the end the finished runs
+# are exported into results/freeway-1m/, which the report command in REPRODUCE.md reads.
 # PRECISION=fp32 on a CPU without bf16 instructions (AVX2 only), where bf16 is emulated and
 # about 7x slower: the committed Rea seed 2 and the three Pro seeds ran so (REPRODUCE.md says
 # which run used which precision).

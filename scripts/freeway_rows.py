@@ -11,40 +11,37 @@ clipped at c in that phase and after it.
 
 from __future__ import annotations
 
-import json
 import sys
-from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
-from divrepro.activity import PHASE, active_share, cap_share
+from divrepro.activity import PHASE, logged_windows
+from divrepro.report.load import Run, find_runs
+from divrepro.report.scores import first_reward_step
 
 
-def row(run: Path) -> dict[str, object]:
-    progress = pd.read_csv(run / "progress.csv.gz")
-    result = json.loads((run / "result.json").read_text())
-    config = json.loads((run / "config.json").read_text())
-    total = int(result["steps"])
-    scoring = progress[progress["return"] > 0]
+def row(run: Run) -> dict[str, object]:
+    progress, result = run.progress, run.result
+    first = first_reward_step(run)
     out: dict[str, object] = {
-        "method": run.parent.name, "seed": run.name.removeprefix("seed-"),
-        "precision": config["run"]["agent"].get("precision", "fp32"),
-        "first_point": int(scoring["step"].iloc[0]) if len(scoring) else None,
-        "scoring": f"{len(scoring)}/{len(progress)}",
+        "method": run.method, "seed": run.seed,
+        "precision": run.spec["agent"].get("precision", "fp32"),
+        "first_point": None if np.isnan(first) else int(first),
+        "scoring": f"{int((progress['return'] > 0).sum())}/{len(progress)}",
         "mean_return": round(float(progress["return"].mean()), 2),
         "max": float(progress["return"].max()), "last10": result["last10_return"],
         "steps_per_s": result["steps_per_s"],
         "wall_min": round(result["wall_time_s"] / 60, 1),
     }
-    share = active_share(progress, total)
-    if share is None:
+    windows = logged_windows(progress)
+    if run.active_share is None or windows is None:
         return out
-    windows = progress[pd.to_numeric(progress["updates"], errors="coerce").fillna(0) > 0]
-    early = windows[windows["step"] <= PHASE * total]
-    late = windows[windows["step"] > PHASE * total]
+    end = PHASE * int(result["steps"])
+    early, late = windows[windows["step"] <= end], windows[windows["step"] > end]
     out.update({
-        "active_share": round(share, 2),
-        "cap_share": round(cap_share(progress, total) or 0.0, 2),
+        "active_share": round(run.active_share, 2),
+        "cap_share": round(run.cap_share or 0.0, 2),
         "floor_share_mean": round(float(early["alpha_floor_share"].mean()), 2),
         "grad_share_median": round(float(early["grad_share"].median()), 3),
         "distance_median": round(float(early["distance_mean"].median()), 3),
@@ -56,7 +53,7 @@ def row(run: Path) -> dict[str, object]:
 
 
 def main(root: str) -> None:
-    runs = sorted(p.parent for p in Path(root).glob("atari/*/*/seed-*/result.json"))
+    runs = [r for r in find_runs(root) if r.section == "atari"]
     print(pd.DataFrame([row(r) for r in runs]).to_string(index=False))
 
 

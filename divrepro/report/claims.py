@@ -94,10 +94,9 @@ def verdict_frame(runs: list[Run], reading: str = "scaled") -> pd.DataFrame:
                          "verdict": "no runs"})
             continue
         # a Div-DQN cell that is not a test of the method cannot rank a baseline ("partly")
-        tested = {"dqn", "noisy-dqn"} | ({"div-dqn"} if active.get((reward, size, "div-dqn"))
-                                         is True else set())
+        div_tested = active.get((reward, size, "div-dqn")) is True
         col_ours = {m: values[(reward, size, m)].mean() for m in ("dqn", "noisy-dqn", "div-dqn")
-                    if (reward, size, m) in values and (m in tested or m == method)}
+                    if (reward, size, m) in values and (m != "div-dqn" or div_tested)}
         col_paper = {m: TABLE1[(reward, size, m)] for m in ("dqn", "noisy-dqn", "div-dqn")}
         lo, hi = bootstrap_ci(ours)
         rows.append({"reward": reward, "size": size, "method": method, "n_seeds": len(ours),
