@@ -92,14 +92,26 @@ def distance_based_alpha(
     return np.where(np.asarray(mean_distance) <= delta, alpha * 1.01, alpha * 0.99)
 
 
-def linear_alpha(step: int, alpha_init: float, decay_steps: int) -> float:
-    """Linearly annealed alpha: alpha_init at step 0, down to 0 at ``decay_steps`` (Sec. 3.3).
+def linear_schedule(step: int, start: float | np.ndarray, end: float | np.ndarray,
+                    duration: int | np.ndarray) -> float | np.ndarray:
+    """The one linear schedule (alpha's and epsilon's): ``start`` at step 0, then a straight
+    line to ``end`` at ``duration`` steps, ``end`` after (and throughout if duration <= 0).
 
-    The paper does not give the schedule; see REPRODUCE.md for the one we chose.
+    Written as end + (start - end) * (1 - step / duration) so that a schedule to 0 is exactly
+    start * (1 - step / duration). Scalars, or (E,) arrays (one schedule per member) -> same.
     """
-    if decay_steps <= 0:
-        return 0.0
-    return alpha_init * max(0.0, 1.0 - step / decay_steps)
+    d = np.asarray(duration, dtype=np.float64)
+    left = np.maximum(0.0, 1.0 - step / np.where(d > 0, d, 1.0))
+    out = np.where(d > 0, end + (np.asarray(start) - end) * left, end)
+    return float(out) if out.ndim == 0 else out
+
+
+def linear_alpha(step: int, alpha_init: float | np.ndarray, decay_steps: int | np.ndarray
+                 ) -> float | np.ndarray:
+    """Linearly annealed alpha: alpha_init at step 0, down to 0 at ``decay_steps`` (Sec. 3.3:
+    "alpha can be linearly annealed over time"; the paper gives no length, REPRODUCE.md says
+    ours). :func:`linear_schedule` to 0."""
+    return linear_schedule(step, alpha_init, 0.0, decay_steps)
 
 
 def performance_based_alpha(performance: np.ndarray, mode: str) -> np.ndarray:
@@ -126,14 +138,6 @@ def performance_based_alpha(performance: np.ndarray, mode: str) -> np.ndarray:
     raise ValueError(f"mode must be 'proactive' or 'reactive', got {mode!r}")
 
 
-def linear_schedule(step: int, start: float, end: float, duration: int) -> float:
-    """Linear interpolation from ``start`` to ``end`` over ``duration`` steps, then constant."""
-    if duration <= 0:
-        return end
-    frac = min(1.0, step / duration)
-    return start + frac * (end - start)
-
-
 ALPHA_RULES = ("distance", "linear", "fixed")
 
 
@@ -156,10 +160,9 @@ def scheduled_alpha(
     def eq8() -> np.ndarray:
         return np.clip(distance_based_alpha(alpha, mean_distance, delta), alpha_min, alpha_max)
 
-    def linear() -> np.ndarray:  # linear_alpha, one value per member
-        decay = np.broadcast_to(np.asarray(decay_steps, dtype=np.float64), alpha.shape)
-        left = np.maximum(0.0, 1.0 - step / np.where(decay > 0, decay, 1.0))
-        return np.where(decay > 0, init * left, 0.0)
+    def linear() -> np.ndarray:
+        decay = np.broadcast_to(np.asarray(decay_steps), alpha.shape)
+        return np.asarray(linear_alpha(step, init, decay), dtype=np.float64)
 
     rules = np.broadcast_to(np.asarray(rule), alpha.shape)
     unknown = ({rule} if isinstance(rule, str) else set(rules.tolist())) - set(ALPHA_RULES)

@@ -1,4 +1,12 @@
-"""Numbers printed in the paper, kept apart from anything we compute."""
+"""The paper's layout and the numbers it prints, kept apart from anything we compute.
+
+Imports nothing: the report reads the layout here without loading a learner.
+"""
+
+# Sec. 4.2: the gridworld's sides, its methods, and Table 1's three columns.
+GRIDWORLD_SIZES = (50, 100, 200)
+GRIDWORLD_METHODS = ("dqn", "noisy-dqn", "div-dqn", "div-dqn-linear")
+TABLE1_METHODS = ("dqn", "noisy-dqn", "div-dqn")
 
 # Table 1: average reward over the last ten episodes, one value per (reward, size, method).
 TABLE1: dict[tuple[str, int, str], float] = {

@@ -1,1 +1,3 @@
-"""Sec. 4.3, Atari 2600: the DQN family (dqn.py) and the A2C family (a2c.py) of Figs. 3 and 4."""
+"""The learners, one cut per family: Config, losses and Learner in ``dqn.py``, ``ddpg.py`` and
+``a2c.py``; the Trainer (collect, log, checkpoint) in ``dqn_trainer.py``, ``ddpg_trainer.py``
+and ``a2c_trainer.py``; ``icm.py`` (curiosity) and ``cnn.py`` (the Atari networks)."""

@@ -21,7 +21,7 @@ class NatureCNN(nn.Module):
     """Mnih et al. (2015): 32 8x8/4, 64 4x4/2, 64 3x3/1 convolutions, ReLU; uint8 frames / 255.
 
     Weights and activations are channels-last: oneDNN's convolutions run a training update
-    about 20% faster that way on the CPU (benchmarks/, REPRODUCE.md)."""
+    about 20% faster that way on the CPU (divrepro/bench/atari.py, REPRODUCE.md)."""
 
     def __init__(self, in_channels: int = 4) -> None:
         super().__init__()

@@ -18,15 +18,11 @@ import torch
 
 from divrepro.core import rng
 from divrepro.core.config import DiversityConfig, MethodConfig
-from divrepro.core.diagnostics import GRAD_EVERY, DiversityWindow, gradient_share
-from divrepro.core.members import MemberSchedules
+from divrepro.core.diversity_term import DiversityTerm
+from divrepro.core.members import member_configs
 from divrepro.core.nets import EnsembleMLP, seed_generators
 from divrepro.core.optim import SIMD_BLOCK, LeanAdam
-from divrepro.diversity import (
-    action_mse,
-    clip_distance,
-    diversity_loss,
-)
+from divrepro.diversity import action_mse
 
 METHODS = ("ddpg-ou", "ddpg-param", "ddpg-div-linear", "ddpg-div-dis")
 
@@ -58,7 +54,6 @@ class DDPGConfig(MethodConfig):
         default_factory=lambda: DiversityConfig(alpha_max=100.0, delta=0.04, clip_c=0.5))
 
 
-
 def ou_step(x: np.ndarray, theta: float, sigma: float | np.ndarray, dt: float,
             normal: np.ndarray) -> np.ndarray:
     """One Ornstein-Uhlenbeck step towards 0: x + theta (0 - x) dt + sigma sqrt(dt) N(0, 1)."""
@@ -87,7 +82,8 @@ def actor_loss(q_pi: torch.Tensor) -> torch.Tensor:
 
 
 class DDPGLearner:
-    """Actor, critic, their targets, optimisers, and per-seed alpha / parameter-noise sigma.
+    """Actor, critic, their targets, optimisers, the diversity term and parameter noise's
+    per-seed sigma.
 
     ``members`` (one config per member, default ``cfg`` for all) may differ in the fields of
     core/members.py: the diversity settings, OU sigma and parameter noise's target distance.
@@ -97,10 +93,7 @@ class DDPGLearner:
                  act_scale: float, device: torch.device | str = "cpu",
                  members: list[DDPGConfig] | None = None) -> None:
         self.cfg, self.n, self.act_scale = cfg, len(seeds), act_scale
-        self.members = members or [cfg] * self.n
-        if len(self.members) != self.n:
-            raise ValueError(f"{len(self.members)} member configs for {self.n} members")
-        self.schedules = MemberSchedules.of(self.members)
+        self.members = member_configs(cfg, self.n, members)
         self.param_delta = np.array([m.param_delta for m in self.members])
         self.device = torch.device(device)
         ln = cfg.method == "ddpg-param"
@@ -124,12 +117,9 @@ class DDPGLearner:
                                   min_block=SIMD_BLOCK)
         self.critic_opt = LeanAdam(list(self.critic.parameters()), lr=cfg.critic_lr,
                                    min_block=SIMD_BLOCK)
-        self.alpha = self.schedules.initial_alpha()
-        self.clip_c = torch.tensor(self.schedules.clip_c, dtype=torch.float32,
-                                   device=self.device).unsqueeze(1)  # (E, 1)
+        self.term = DiversityTerm(self.members, self.device)
         self.param_sigma = np.full(self.n, cfg.param_sigma_init)
-        self.last_distance = np.full(self.n, np.nan)
-        self.window = DiversityWindow(self.n)  # the diversity term's evidence (diagnostics.py)
+        self.param_distance = np.full(self.n, np.nan)  # perturbed vs plain actor (adaptation)
         self.updates = 0
         # the soft update's (online, target) parameter lists, listed once: walking the modules
         # every update cost a few percent of a lone seed's step (loading a state copies into
@@ -176,22 +166,9 @@ class DDPGLearner:
 
         pi = self.pi(self.actor, batch["obs"])
         loss_a = actor_loss(self.q(self.critic, batch["obs"], pi))
-        if cfg.diversity is not None:
+        if self.term.active:  # Eq. (6): -Q(s, pi(s)) - alpha E[clip(MSE(pi(s), a'), c)]
             distance = action_mse(pi, batch["actions"])  # prior actions a' from the replay
-            alpha = torch.from_numpy(self.alpha.astype(np.float32)).to(self.device)
-            clipped = clip_distance(distance, self.clip_c)
-            share = None
-            if self.updates % GRAD_EVERY == 0:  # at pi(s), where Q and the MSE meet
-                share = gradient_share(loss_a, alpha * clipped.mean(dim=-1), pi).cpu().numpy()
-            loss_a = diversity_loss(loss_a, clipped, alpha)
-            mean_distance = distance.detach().mean(dim=-1).cpu().numpy().astype(np.float64)
-            self.last_distance = mean_distance
-            sch = self.schedules
-            self.window.add(mean_distance, self.alpha <= sch.alpha_min,
-                            self.alpha >= sch.alpha_max,
-                            (distance.detach() > self.clip_c).float().mean(-1).cpu().numpy(),
-                            share)
-            self.alpha = sch.next_alpha(self.alpha, mean_distance, step)
+            loss_a = self.term.loss(loss_a, distance, pi, step, self.updates)
         self.updates += 1
         self.actor_opt.zero_grad()
         loss_a.sum().backward()
@@ -201,8 +178,8 @@ class DDPGLearner:
     @torch.no_grad()
     def adapt_param_noise(self, obs: torch.Tensor) -> None:
         d = action_rms_distance(self.pi(self.perturbed, obs), self.pi(self.actor, obs))
-        self.last_distance = d.cpu().numpy().astype(np.float64)
-        self.param_sigma = adapt_param_sigma(self.param_sigma, self.last_distance,
+        self.param_distance = d.cpu().numpy().astype(np.float64)
+        self.param_sigma = adapt_param_sigma(self.param_sigma, self.param_distance,
                                              self.param_delta)
 
     @torch.no_grad()

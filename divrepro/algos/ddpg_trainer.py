@@ -11,12 +11,11 @@ import torch
 
 from divrepro.algos.ddpg import DDPGConfig, DDPGLearner, ou_step
 from divrepro.core import rng
-from divrepro.core.diagnostics import with_diagnostics
+from divrepro.core.progress import PROGRESS_COLUMNS, with_diagnostics
 from divrepro.core.replay import EnsembleReplay
 from divrepro.core.trainer import Trainer
 from divrepro.envs.posture import POSTURE_COLUMNS, has_torso, on_back, torso_pitch
 from divrepro.envs.state import env_state, load_env_state
-from divrepro.runs import PROGRESS_COLUMNS
 
 
 class DDPGTrainer(Trainer):
@@ -47,7 +46,7 @@ class DDPGTrainer(Trainer):
         self.obs = np.stack([e.reset(seed=s)[0] for e, s in zip(self.envs, seeds)]).astype(
             np.float32)
         self.ou = np.zeros((n, act_dim))
-        self.ep_ret, self.ep_len = np.zeros(n), np.zeros(n, dtype=np.int64)
+        self.ep_return, self.ep_length = np.zeros(n), np.zeros(n, dtype=np.int64)
         self.ep_hits = np.zeros(n, dtype=bool)
         self.episodes = np.zeros(n, dtype=np.int64)
         self.torso = has_torso(self.envs[0])
@@ -75,8 +74,8 @@ class DDPGTrainer(Trainer):
         term = np.array([r[2] for r in results])
         done = term | np.array([r[3] for r in results])
         self.replay.add(self.obs, actions, reward, next_obs, term)
-        self.ep_ret += reward
-        self.ep_len += 1
+        self.ep_return += reward
+        self.ep_length += 1
         self.ep_hits |= reward > 0
         if self.torso:
             flipped = np.array([on_back(torso_pitch(e)) for e in self.envs])
@@ -94,23 +93,22 @@ class DDPGTrainer(Trainer):
         self.step = step + 1
 
     def _end_episodes(self, step: int, done: np.ndarray) -> None:
-        cfg, learner = self.cfg, self.learner
+        learner = self.learner
         idx = np.flatnonzero(done)
         for k in idx:
             self.episodes[k] += 1
-            window = learner.window.pop(k) if cfg.diversity else {}
+            diversity = learner.term.log_columns(k)
+            if self.param:
+                diversity["distance"] = float(learner.param_distance[k])
             self.rows[k].append({
                 "step": step + 1, "episode": int(self.episodes[k]),
-                "return": float(self.ep_ret[k]), "length": int(self.ep_len[k]),
-                "success": int(self.ep_hits[k]), "epsilon": None,
-                "alpha": float(learner.alpha[k]) if cfg.diversity else None,
-                "distance": (float(learner.last_distance[k])
-                             if cfg.diversity or self.param else None),
-                **window, **self._posture(k), "wall_time": round(self.wall(), 3),
+                "return": float(self.ep_return[k]), "length": int(self.ep_length[k]),
+                "success": int(self.ep_hits[k]), "epsilon": None, **diversity,
+                **self._posture(k), "wall_time": round(self.wall(), 3),
             })
             self.obs[k] = self.envs[k].reset()[0]
             self.ou[k] = 0.0
-        self.ep_ret[done], self.ep_len[done], self.ep_hits[done] = 0.0, 0, False
+        self.ep_return[done], self.ep_length[done], self.ep_hits[done] = 0.0, 0, False
         self.ep_on_back[done] = 0
         if self.param:
             self._perturb(idx)
@@ -122,7 +120,7 @@ class DDPGTrainer(Trainer):
             return dict.fromkeys(POSTURE_COLUMNS)
         counted = self.ep_on_back[k] >= 0  # see load_seed_state
         return {"torso_pitch": round(torso_pitch(self.envs[k]), 4),
-                "on_back_share": (round(float(self.ep_on_back[k] / self.ep_len[k]), 4)
+                "on_back_share": (round(float(self.ep_on_back[k] / self.ep_length[k]), 4)
                                   if counted else None)}
 
     def shared_state(self) -> dict[str, Any]:
@@ -139,16 +137,16 @@ class DDPGTrainer(Trainer):
         for opt in ("actor_opt", "critic_opt"):
             o = getattr(L, opt)
             per_seed[opt] = {"exp_avgs": list(o.exp_avgs), "exp_avg_sqs": list(o.exp_avg_sqs)}
-        return {**per_seed,
-                "alpha": L.alpha.copy(), "param_sigma": L.param_sigma.copy(),
-                "last_distance": L.last_distance.copy(), "window": L.window.state(),
+        return {**per_seed, **L.term.state(), "param_sigma": L.param_sigma.copy(),
+                "param_distance": L.param_distance.copy(),
                 "updates": np.full(len(self.seeds), L.updates),
                 "replay": {k: v for k, v in replay.items() if isinstance(v, np.ndarray)},
                 "streams": rng.seed_state(self.streams),
                 "perturb_rngs": [r.bit_generator.state for r in self.perturb_rngs],
                 "envs": [env_state(e) for e in self.envs],
-                "obs": self.obs.copy(), "ou": self.ou.copy(), "ep_ret": self.ep_ret.copy(),
-                "ep_len": self.ep_len.copy(), "ep_hits": self.ep_hits.copy(),
+                "obs": self.obs.copy(), "ou": self.ou.copy(),
+                "ep_return": self.ep_return.copy(), "ep_length": self.ep_length.copy(),
+                "ep_hits": self.ep_hits.copy(),
                 "ep_on_back": self.ep_on_back.copy(), "episodes": self.episodes.copy()}
 
     def load_seed_state(self, ps: dict[str, Any], shared: dict[str, Any]) -> None:
@@ -157,11 +155,12 @@ class DDPGTrainer(Trainer):
             getattr(L, name).load_state_dict(ps[name])
         for opt in ("actor_opt", "critic_opt"):
             getattr(L, opt).load_state_dict({**ps[opt], "steps": shared["adam_steps"][opt]})
-        L.alpha = np.array(ps["alpha"], dtype=np.float64)
+        L.term.load(ps)
         L.param_sigma = np.array(ps["param_sigma"], dtype=np.float64)
-        L.last_distance = np.array(ps["last_distance"], dtype=np.float64)
+        # older checkpoints kept parameter noise's distance in last_distance
+        L.param_distance = np.array(ps.get("param_distance", ps["last_distance"]),
+                                    dtype=np.float64)
         if "window" in ps:  # checkpoints from before the diagnostics have none
-            L.window.load(ps["window"])
             L.updates = int(np.asarray(ps["updates"])[0])
         self.replay.load_state({**ps["replay"], "ptr": shared["replay_ptr"],
                                 "size": shared["replay_size"]})
@@ -171,7 +170,9 @@ class DDPGTrainer(Trainer):
         for e, st in zip(self.envs, ps["envs"]):
             load_env_state(e, st)
         self.obs, self.ou = np.array(ps["obs"]), np.array(ps["ou"])
-        self.ep_ret, self.ep_len = np.array(ps["ep_ret"]), np.array(ps["ep_len"])
+        # ep_ret / ep_len: the names of checkpoints written before 0.1.0's renovation
+        self.ep_return = np.array(ps.get("ep_return", ps.get("ep_ret")))
+        self.ep_length = np.array(ps.get("ep_length", ps.get("ep_len")))
         self.ep_hits, self.episodes = np.array(ps["ep_hits"]), np.array(ps["episodes"])
         # a checkpoint from before the posture columns has no count: the episode under way
         # logs no share (-1) rather than one counted over part of its steps

@@ -4,14 +4,16 @@ Read top to bottom: the config, the paper's losses (one function per equation), 
 learner's update. The learner trains E seeds at once as an ensemble (E = 1 is the single-seed
 path, and Atari's CNN is one member); each seed keeps its own network, replay, random streams,
 epsilon and alpha. How transitions are collected (the numpy vector gridworld, or ALE with the
-frame-once replay) is the part that differs: algos/dqn_collectors.py.
+frame-once replay) is the part that differs: algos/dqn_trainer.py. The diversity term's
+state (alpha, its rule, c, the diagnostics) is core/diversity_term.DiversityTerm.
 
 Methods (``DQNConfig.method``):
 - ``dqn``: Eq. (1) with epsilon-greedy exploration.
 - ``noisy-dqn``: Eq. (1) with factorised NoisyLinear layers and no epsilon.
 - ``curiosity-dqn``: the TD target uses r + r^i, r^i from the ICM (icm.py) on the same batch.
-- ``div-dqn`` / ``div-dqn-dis``: Eq. (5), alpha by the distance-based rule (Eq. 8), D clipped
-  to [-c, c] (the gridworld's and Atari's names for the same method).
+- ``div-dqn`` / ``div-dqn-dis``: Eq. (5), D clipped to [-c, c]; alpha by the distance-based
+  rule (Eq. 8) unless ``div.rule`` says otherwise (the gridworld's and Atari's names for the
+  same method; Table 1's tuned preset holds alpha fixed: sections/gridworld.py PRESETS).
 - ``div-dqn-linear``: Eq. (5), alpha linearly annealed.
 """
 
@@ -27,11 +29,11 @@ from torch.nn import functional as F
 
 from divrepro.algos.icm import ICM
 from divrepro.core.config import DiversityConfig, MethodConfig
-from divrepro.core.diagnostics import GRAD_EVERY, DiversityWindow, gradient_share
-from divrepro.core.members import MemberSchedules
+from divrepro.core.diversity_term import DiversityTerm
+from divrepro.core.members import member_configs
 from divrepro.core.optim import SIMD_BLOCK, LeanAdam
 from divrepro.core.precision import autocast, check_precision
-from divrepro.diversity import clip_distance, diversity_loss, softmax_policy_kl
+from divrepro.diversity import softmax_policy_kl
 
 METHODS = ("dqn", "noisy-dqn", "curiosity-dqn", "div-dqn", "div-dqn-dis", "div-dqn-linear")
 LOSSES = ("mse", "huber")
@@ -105,17 +107,13 @@ def td_loss(q_sa: torch.Tensor, target: torch.Tensor, kind: str = "mse") -> torc
     return ((target - q_sa) ** 2).mean(dim=-1)
 
 
-def eq5_loss(td: torch.Tensor, q_all: torch.Tensor, q_prior: torch.Tensor,
-             alpha: torch.Tensor, c: float | torch.Tensor
-             ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """L_D = L_DQN - alpha E[clip(D_KL(softmax Q || softmax Q'), c)] (Eq. 5 with Sec. 3.4).
+def eq5_distance(q_all: torch.Tensor, q_prior: torch.Tensor) -> torch.Tensor:
+    """Eq. (5)'s D: D_KL(softmax Q(s, .) || softmax Q'(s, .)), Q' stored with the transition.
+    L_D = L_DQN - alpha E[clip(D, c)] is then the diversity term's (core/diversity_term.py).
 
-    Shapes: td (E,), q_all and q_prior (E, B, A), alpha (E,), c a float or (E, 1)
-    -> (loss (E,), D (E, B), clipped D (E, B)).
+    Shapes: (E, B, A) x2 -> (E, B).
     """
-    distance = softmax_policy_kl(q_all, q_prior)
-    clipped = clip_distance(distance, c)
-    return diversity_loss(td, clipped, alpha), distance, clipped
+    return softmax_policy_kl(q_all, q_prior)
 
 
 class SingleNet(nn.Module):
@@ -143,7 +141,7 @@ def clip_grad_norm(params: list[nn.Parameter], max_norm: float, ensemble: bool) 
 
 
 class DQNLearner:
-    """Online and target networks, Adam, the optional ICM, and per-seed alpha, for E seeds.
+    """Online and target networks, Adam, the optional ICM, and the diversity term, for E seeds.
 
     ``make_net()`` builds one network mapping (E, B, *obs) to (E, B, A); it is called twice
     (online, then target) so each seed's initial weights come from its own stream.
@@ -151,17 +149,12 @@ class DQNLearner:
     core/members.py: alpha rule, alpha_0, bounds, delta, c and the epsilon schedule.
     """
 
-    grad_every = GRAD_EVERY  # updates between two samples of the gradient share
-
     def __init__(self, cfg: DQNConfig, n: int, make_net: Callable[[], nn.Module], ensemble: bool,
                  device: torch.device | str = "cpu",
                  make_icm: Callable[[], ICM] | None = None,
                  members: list[DQNConfig] | None = None) -> None:
         self.cfg, self.n, self.ensemble = cfg, n, ensemble
-        self.members = members or [cfg] * n
-        if len(self.members) != n:
-            raise ValueError(f"{len(self.members)} member configs for {n} members")
-        self.schedules = MemberSchedules.of(self.members)
+        self.members = member_configs(cfg, n, members)
         self.device = torch.device(device)
         self.online = make_net().to(self.device)
         self.target = make_net().to(self.device)
@@ -174,11 +167,7 @@ class DQNLearner:
         self.icm = make_icm().to(self.device) if make_icm is not None else None
         self.icm_opt = (torch.optim.Adam(self.icm.parameters(), lr=cfg.lr)
                         if self.icm is not None else None)
-        self.alpha = self.schedules.initial_alpha()
-        self.last_distance = np.full(n, np.nan)
-        self.clip_c = torch.tensor(self.schedules.clip_c, dtype=torch.float32,
-                                   device=self.device).unsqueeze(1)  # (E, 1)
-        self.window = DiversityWindow(n)
+        self.term = DiversityTerm(self.members, self.device)
         self.updates = 0
 
     @torch.no_grad()
@@ -216,20 +205,9 @@ class DQNLearner:
             q_all = self.online(batch["obs"]).float()  # the losses in float32
         q_sa = q_all.gather(2, batch["actions"].unsqueeze(2)).squeeze(2)
         loss = td_loss(q_sa, y, cfg.loss)
-        if cfg.diversity is not None:
-            alpha = torch.from_numpy(self.alpha.astype(np.float32)).to(self.device)
-            td = loss
-            loss, distance, clipped = eq5_loss(td, q_all, batch["q_prior"], alpha, self.clip_c)
-            self.last_distance = distance.detach().mean(dim=-1).cpu().numpy().astype(np.float64)
-            share = None
-            if self.updates % self.grad_every == 0:
-                share = gradient_share(td, alpha * clipped.mean(dim=-1), q_all).cpu().numpy()
-            sch = self.schedules
-            self.window.add(self.last_distance, self.alpha <= sch.alpha_min,
-                            self.alpha >= sch.alpha_max,
-                            (distance.detach().abs() > self.clip_c).float().mean(-1).cpu().numpy(),
-                            share)
-            self.alpha = sch.next_alpha(self.alpha, self.last_distance, step)
+        if self.term.active:  # Eq. (5): L_DQN - alpha E[clip(D, c)]
+            distance = eq5_distance(q_all, batch["q_prior"])
+            loss = self.term.loss(loss, distance, q_all, step, self.updates)
         self.updates += 1
         self.optimizer.zero_grad()
         loss.sum().backward()
@@ -248,8 +226,7 @@ class DQNLearner:
             "target": wrap(dict(self.target.state_dict())),
             "exp_avgs": wrap(list(self.optimizer.exp_avgs)),
             "exp_avg_sqs": wrap(list(self.optimizer.exp_avg_sqs)),
-            "alpha": self.alpha.copy(), "last_distance": self.last_distance.copy(),
-            "window": self.window.state(), "updates": np.full(self.n, self.updates)}
+            **self.term.state(), "updates": np.full(self.n, self.updates)}
         if self.icm is not None:
             st["icm"] = [{"net": self.icm.state_dict(), "opt": self.icm_opt.state_dict()}]
         return st
@@ -261,10 +238,8 @@ class DQNLearner:
         self.optimizer.load_state_dict({"exp_avgs": unwrap(st["exp_avgs"]),
                                         "exp_avg_sqs": unwrap(st["exp_avg_sqs"]),
                                         "steps": adam_steps})
-        self.alpha = np.array(st["alpha"], dtype=np.float64)
-        self.last_distance = np.array(st["last_distance"], dtype=np.float64)
+        self.term.load(st)
         if "window" in st:
-            self.window.load(st["window"])  # type: ignore[arg-type]
             self.updates = int(np.asarray(st["updates"])[0])
         if self.icm is not None:
             self.icm.load_state_dict(st["icm"][0]["net"])

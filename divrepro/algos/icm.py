@@ -13,7 +13,6 @@ from torch.nn import functional as F
 
 BETA = 0.2  # forward vs inverse loss weight
 ETA = 0.01  # intrinsic reward scale (their PREDICTION_BETA)
-LAMBDA = 0.1  # policy loss weight against the ICM loss
 
 
 def forward_loss(phi_next_hat: torch.Tensor, phi_next: torch.Tensor) -> torch.Tensor:

@@ -18,7 +18,7 @@ import torch
 
 from divrepro.algos import a2c
 from divrepro.bench.gridworld import BenchRow, sb3_rate
-from divrepro.sections.atari import DQN_FAMILY, SECTION
+from divrepro.sections.atari import DQN_FAMILY, SECTION, AtariOptions
 
 GAME = "Freeway"
 A2C_STEPS_FACTOR = 10  # 2,000 DQN steps are 500 updates; 20,000 A2C steps are 250
@@ -28,15 +28,15 @@ def time_divrepro(method: str, steps: int, warmup: int, device: str, threads: in
                   precision: str = "fp32") -> BenchRow:
     torch.set_num_threads(threads)
     trainer: Any
+    opts = AtariOptions(precision=precision)
     if method in DQN_FAMILY:
-        cfg = dataclasses.replace(SECTION.config(GAME, method, warmup + steps),
-                                  learning_starts=warmup, buffer_size=warmup + steps,
-                                  precision=precision)
+        cfg = dataclasses.replace(SECTION.config(GAME, method, warmup + steps, opts),
+                                  learning_starts=warmup, buffer_size=warmup + steps)
     else:
         # the section's config: short budgets freeze a prior every tenth of the run, so
         # Div-A2C's timed steps include its five priors' forward passes
-        cfg = SECTION.config(GAME, method, warmup + steps, precision=precision)
-    trainer = SECTION.make_trainer(GAME, cfg, [0], torch.device(device))
+        cfg = SECTION.config(GAME, method, warmup + steps, opts)
+    trainer = SECTION.make_trainer(GAME, cfg, [0], torch.device(device), opts)
     trainer.run(until=warmup)
     if device != "cpu":
         torch.cuda.synchronize()

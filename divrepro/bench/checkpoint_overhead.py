@@ -11,12 +11,13 @@ import tempfile
 import time
 from pathlib import Path
 
-from divrepro.sections.gridworld import run_cell
+from divrepro.sections.base import run_cell
+from divrepro.sections.gridworld import SECTION
 
 
 def timed(runs: Path, steps: int, seeds: int, every: int) -> float:
     start = time.perf_counter()
-    run_cell(runs, "sparse", 50, "div-dqn", list(range(seeds)), "paper", steps=steps,
+    run_cell(SECTION, runs, "sparse-50", "div-dqn", list(range(seeds)), "paper", steps=steps,
              checkpoint_every=every, log=lambda m: None)
     return steps / (time.perf_counter() - start)
 

@@ -45,7 +45,7 @@ def time_divrepro(
         marks.append(time.perf_counter())
 
     trainer = SECTION.make_trainer(cell_name("sparse", size), cfg, list(range(n_seeds)),
-                                   torch.device("cpu"))
+                                   torch.device("cpu"), SECTION.options())
     trainer.run(on_steps=on_steps, report_every=warmup)
     elapsed = marks[-1] - marks[0]  # from the end of warm-up to the last step
     return BenchRow(f"divrepro {method}", n_seeds, steps / elapsed, threads)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -31,7 +32,13 @@ from divrepro.cli.options import (
     named_cells,
     run_options,
 )
-from divrepro.cli.sweep import PRECISION_HELP, PRIOR_TARGET_HELP, atari_options, sweep_app
+from divrepro.cli.sweep import (
+    BUFFER_SIZE_HELP,
+    PRECISION_HELP,
+    PRIOR_TARGET_HELP,
+    atari_options,
+    sweep_app,
+)
 from divrepro.cli.tune import tune_app
 from divrepro.core.errors import Interrupted, UserError
 from divrepro.runs import SeedOutcome
@@ -80,13 +87,13 @@ def gridworld(
     from divrepro.sections.gridworld import SECTION, parse_cell
 
     check_checkpoint_every(run.checkpoint_every)
-    names, methods, seed_list, options = gridworld_selection(cells, run)
+    names, methods, seed_list, opts = gridworld_selection(cells, run)
 
     def train(c: str, m: str, on_steps: Callable[[int], None],
               log: Callable[[str], None]) -> list[SeedOutcome]:
         return run_cell(SECTION, run.runs_dir, c, m, seed_list, run.budget, run.steps,
-                        batch=batch, on_steps=on_steps, checkpoint_every=run.checkpoint_every,
-                        log=log, **options)
+                        options=opts, batch=batch, on_steps=on_steps,
+                        checkpoint_every=run.checkpoint_every, log=log)
 
     done = train_cells([(c, m) for c in names for m in methods], len(seed_list),
                        lambda c: SECTION.resolve_steps(run.budget, c, run.steps), train)
@@ -125,8 +132,9 @@ def mujoco(cells: SimpleNamespace, run: SimpleNamespace) -> None:
 
 
 def train_named(section_name: str, flag: str, cells: SimpleNamespace, run: SimpleNamespace,
-                title: str, fmt: str, **options: object) -> None:
-    """Train every (name, method) cell of a section whose cells are names; print last-10 means."""
+                title: str, fmt: str, options: object = None) -> None:
+    """Train every (name, method) cell of a section whose cells are names; print last-10 means.
+    ``options``: the section's options, built once (None: its defaults)."""
     from divrepro.sections import SECTIONS
     from divrepro.sections.base import run_cell
 
@@ -137,8 +145,8 @@ def train_named(section_name: str, flag: str, cells: SimpleNamespace, run: Simpl
     def train(name: str, m: str, on_steps: Callable[[int], None],
               log: Callable[[str], None]) -> list[SeedOutcome]:
         return run_cell(section, run.runs_dir, name, m, seed_list, run.budget, run.steps,
-                        on_steps=on_steps, checkpoint_every=run.checkpoint_every,
-                        device=cells.device, log=log, **options)
+                        options=options, on_steps=on_steps,
+                        checkpoint_every=run.checkpoint_every, device=cells.device, log=log)
 
     table = Table(title=title)
     for col in (flag.lstrip("-"), "method", "seeds", "mean last-10 return"):
@@ -190,16 +198,30 @@ def export(
 def atari(
     cells: SimpleNamespace,
     run: SimpleNamespace,
-    replay_size: Annotated[int | None, typer.Option(
-        help="DQN replay capacity in transitions (1M = about 7.1 GB). [default: 1,000,000]")
-    ] = None,
+    buffer_size: Annotated[int | None, typer.Option(
+        "--buffer-size", "--replay-size", help=BUFFER_SIZE_HELP)] = None,
     prior_target: Annotated[str | None, typer.Option(help=PRIOR_TARGET_HELP)] = None,
     precision: Annotated[str | None, typer.Option(help=PRECISION_HELP)] = None,
 ) -> None:
     """Figs. 3 and 4: the DQN and A2C families on the Atari games (Sec. 4.3)."""
     train_named("atari", "--game", cells, run,
                 "Average (unclipped) return over the last ten training episodes", "{:.1f}",
-                **atari_options(replay_size, prior_target, precision, cells.device))
+                atari_options(buffer_size, prior_target, precision, cells.device))
+
+
+def full_summaries(group: typer.Typer) -> None:
+    """Each command's line in ``--help`` is its docstring's whole first paragraph: click would
+    cut it at the first period ("Table 1 / Fig.") or after 45 characters."""
+    for info in group.registered_commands:
+        doc = info.callback.__doc__ if info.callback is not None else None
+        if info.short_help is None and doc:
+            info.short_help = " ".join(inspect.cleandoc(doc).split("\n\n")[0].split())
+    for sub in group.registered_groups:
+        if sub.typer_instance is not None:
+            full_summaries(sub.typer_instance)
+
+
+full_summaries(app)
 
 
 def main() -> None:

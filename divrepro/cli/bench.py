@@ -141,8 +141,9 @@ def bench_atari(
         help="fp32 or bf16 (autocast for the training passes); repeatable. "
              "[default: fp32 and bf16]")] = None,
 ) -> None:
-    """Agent steps/s on Freeway of the DQN and A2C learners at each precision, beside SB3's
-    (same nets; x SB3 is against SB3's fp32 of the same family)."""
+    """Agent steps/s of the DQN and A2C learners on Freeway per precision, beside SB3's.
+
+    Same networks; "x SB3" is against SB3's fp32 of the same family."""
     from divrepro.bench.atari import run_atari_bench
     from divrepro.core.precision import PRECISIONS
     from divrepro.sections.atari import METHODS

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable
 from types import SimpleNamespace
+from typing import Any
 
 from rich.console import Console
 from rich.progress import (
@@ -102,47 +103,49 @@ def train_cells(cells: list[tuple[str, str]], n_seeds: int, per_seed: Callable[[
 
 
 def resolve_seeds(seeds: int | None, seed: list[int] | None, default: int) -> list[int]:
+    """--seeds N (seeds 0..N-1) or the --seed values, each in 0..core/rng.MAX_SEED."""
+    from divrepro.core.rng import MAX_SEED
+
     if seeds is not None and seed:
         raise UserError("give either --seeds N or --seed K (repeatable), not both")
     if seed:
-        if any(s < 0 for s in seed):
-            raise UserError("--seed values must be non-negative integers")
+        if any(not 0 <= s <= MAX_SEED for s in seed):
+            raise UserError(f"--seed values must be integers from 0 to {MAX_SEED:,}")
         return sorted(set(seed))
     n = default if seeds is None else seeds
-    if n < 1:
-        raise UserError(f"--seeds must be at least 1, got {n}")
+    if not 1 <= n <= MAX_SEED + 1:
+        raise UserError(f"--seeds must be from 1 to {MAX_SEED + 1:,}, got {n}")
     return list(range(n))
 
 
 def gridworld_selection(
     cells: SimpleNamespace, run: SimpleNamespace,
-) -> tuple[list[str], list[str], list[int], dict[str, str]]:
-    """Validate the gridworld filters (options.GRID_CELLS, options.run_options); refuse
-    conflicting run directories before any training.
+) -> tuple[list[str], list[str], list[int], Any]:
+    """Validate the gridworld filters (options.GRID_CELLS, options.run_options) and build its
+    options once; refuse conflicting run directories before any training.
 
-    Returns (cells, methods, seeds, options).
+    Returns (cells, methods, seeds, GridworldOptions).
     """
-    from divrepro.sections.gridworld import OBS_ENCODINGS, SECTION
+    from divrepro.sections.gridworld import SECTION, GridworldOptions
 
     names = SECTION.select(cells.size, cells.reward)
     methods = choose("--method", cells.method, SECTION.methods, list(SECTION.default_methods))
     check_budget(run.budget)
     check_steps(run.steps)
-    if cells.obs not in OBS_ENCODINGS:
-        raise UserError(f"unknown --obs {cells.obs!r}; choose scaled or raw")
+    opts = GridworldOptions(obs=cells.obs)
     seed_list = resolve_seeds(run.seeds, run.seed, SECTION.default_seeds)
-    options = {"obs": cells.obs} if cells.obs != "scaled" else {}
     SECTION.check_runs(run.runs_dir, [(c, m) for c in names for m in methods], seed_list,
-                       run.budget, run.steps, **options)
-    return names, methods, seed_list, options
+                       run.budget, run.steps, opts)
+    return names, methods, seed_list, opts
 
 
 def named_selection(
     section_name: str, flag: str, cells: SimpleNamespace, run: SimpleNamespace,
-    options: dict[str, object] | None = None,
+    options: Any = None,
 ) -> tuple[list[tuple[str, str]], list[int]]:
     """Validate the filters of a section whose cells are names (MuJoCo tasks, Atari games):
-    ``cells`` from options.named_cells, ``run`` from options.run_options."""
+    ``cells`` from options.named_cells, ``run`` from options.run_options, ``options`` the
+    section's (its defaults if None)."""
     from divrepro.core.device import resolve_device
     from divrepro.sections import SECTIONS
 
@@ -155,5 +158,5 @@ def named_selection(
     seed_list = resolve_seeds(run.seeds, run.seed, section.default_seeds)
     resolve_device(cells.device)
     pairs = [(c, m) for c in names for m in methods]
-    section.check_runs(run.runs_dir, pairs, seed_list, run.budget, run.steps, **(options or {}))
+    section.check_runs(run.runs_dir, pairs, seed_list, run.budget, run.steps, options)
     return pairs, seed_list

@@ -30,8 +30,10 @@ def gap(
     out: Annotated[Path, typer.Option(
         help="Where tables/baseline_gap.{csv,md} go.")] = Path("."),
 ) -> None:
-    """What makes the gridworld's DQN strong or weak: goal position, input reading, time limit,
-    gamma 1 with time-outs terminal (sparse 50x50, DQN, its tuned preset)."""
+    """What makes the gridworld's DQN strong or weak: single changes on sparse 50x50.
+
+    Goal position, input reading, time limit, gamma 1 with time-outs terminal (DQN with its
+    tuned preset)."""
     from divrepro.report.gap import write_gap
     from divrepro.sections.gridworld import SECTION
     from divrepro.sections.gridworld_gap import CELL, METHOD, VARIANTS, run_variant, variant_options
@@ -43,7 +45,7 @@ def gap(
     seeds = resolve_seeds(run.seeds, run.seed, 10)
     for name in names:  # refuse conflicting run directories before anything trains
         SECTION.check_runs(run.runs_dir / name, [(CELL, METHOD)], seeds, run.budget,
-                           run.steps, **variant_options(name))
+                           run.steps, variant_options(name))
 
     def train(name: str, _method: str, on_steps: Callable[[int], None],
               log: Callable[[str], None]) -> list[SeedOutcome]:

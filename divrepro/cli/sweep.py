@@ -31,6 +31,9 @@ PRIOR_TARGET_HELP = ("Div-A2C's prior pi' in Eq. (7): soft (its softmax policy, 
                      "writes the KL) or argmax (a one-hot of its greedy action, as the authors' "
                      "code); REPRODUCE.md says why soft is the default. [default: soft]")
 
+BUFFER_SIZE_HELP = ("The DQN family's replay capacity in transitions (1M = about 7.1 GB); "
+                    "--replay-size is an alias. [default: 1,000,000]")
+
 PRECISION_HELP = ("fp32, or bf16: the networks' training passes under bfloat16 autocast "
                   "(weights and optimiser state stay float32; AMX on this CPU, tensor cores on "
                   "a GPU). [default: fp32]")
@@ -47,13 +50,13 @@ SHARED = "Shared runs directory."
 def sweep_gridworld(cells: SimpleNamespace, run: SimpleNamespace,
                     launch: SimpleNamespace) -> None:
     """Every cell of Table 1: finished runs skipped, partial ones resumed, in parallel."""
-    from divrepro.runs.sweep import section_tasks
+    from divrepro.launch import section_tasks
 
     check_sweep_args(launch, run.checkpoint_every)
-    names, methods, seed_list, options = gridworld_selection(cells, run)
+    names, methods, seed_list, opts = gridworld_selection(cells, run)
     tasks = section_tasks("gridworld", [(c, m) for c in names for m in methods], seed_list,
                           run.budget, run.steps, run.runs_dir.resolve(), run.checkpoint_every,
-                          options=options)
+                          options=opts)
     run_sweep("gridworld", tasks, launch)
 
 
@@ -63,7 +66,7 @@ def sweep_gridworld(cells: SimpleNamespace, run: SimpleNamespace,
 @named_cells("--task", MUJOCO_TASKS, MUJOCO_METHODS, device="cpu")
 def sweep_mujoco(cells: SimpleNamespace, run: SimpleNamespace, launch: SimpleNamespace) -> None:
     """Every (task, method) cell of Fig. 5 that exists: skipped, resumed or trained."""
-    from divrepro.runs.sweep import section_tasks
+    from divrepro.launch import section_tasks
 
     check_sweep_args(launch, run.checkpoint_every)
     pairs, seed_list = named_selection("mujoco", "--task", cells, run)
@@ -80,45 +83,38 @@ def sweep_atari(
     cells: SimpleNamespace,
     run: SimpleNamespace,
     launch: SimpleNamespace,
-    replay_size: Annotated[int | None, typer.Option(
-        help="DQN replay capacity in transitions. [default: 1,000,000]")] = None,
+    buffer_size: Annotated[int | None, typer.Option(
+        "--buffer-size", "--replay-size", help=BUFFER_SIZE_HELP)] = None,
     prior_target: Annotated[str | None, typer.Option(help=PRIOR_TARGET_HELP)] = None,
     precision: Annotated[str | None, typer.Option(help=PRECISION_HELP)] = None,
 ) -> None:
     """Every (game, method) cell of Figs. 3-4 asked for: skipped, resumed or trained."""
-    from divrepro.runs.sweep import section_tasks
+    from divrepro.launch import section_tasks
 
     check_sweep_args(launch, run.checkpoint_every)
-    options = atari_options(replay_size, prior_target, precision, cells.device)
+    options = atari_options(buffer_size, prior_target, precision, cells.device)
     pairs, seed_list = named_selection("atari", "--game", cells, run, options)
     run_sweep("atari", section_tasks("atari", pairs, seed_list, run.budget, run.steps,
                                      run.runs_dir.resolve(), run.checkpoint_every, cells.device,
                                      options), launch)
 
 
-def atari_options(replay_size: int | None, prior_target: str | None,
-                  precision: str | None = None, device: str = "cpu") -> dict[str, Any]:
-    """``divrepro atari``'s --replay-size, --prior-target and --precision as cell options (none
-    when left at the default). ``device`` (--device) only decides whether bf16 warns."""
-    from divrepro.algos.a2c import PRIOR_TARGETS
+def atari_options(buffer_size: int | None, prior_target: str | None,
+                  precision: str | None = None, device: str = "cpu") -> Any:
+    """``divrepro atari``'s --buffer-size, --prior-target and --precision as the section's
+    AtariOptions (validated there, once). ``device`` (--device) only decides whether bf16
+    warns."""
     from divrepro.core.device import resolve_device
-    from divrepro.core.precision import PRECISIONS, cpu_has_native_bf16
+    from divrepro.core.precision import cpu_has_native_bf16
+    from divrepro.sections.atari import AtariOptions
 
-    if precision is not None and precision not in PRECISIONS:
-        raise UserError(f"unknown --precision {precision!r}; choose from {', '.join(PRECISIONS)}")
+    opts = AtariOptions(buffer_size=buffer_size, prior_target=prior_target, precision=precision)
     on_cpu = device == "cpu" or (device == "auto" and resolve_device("auto").type == "cpu")
     if precision == "bf16" and on_cpu and not cpu_has_native_bf16():
         print("divrepro: warning: this CPU has no bf16 instructions (avx512_bf16 or AMX), so "
               "--precision bf16 runs several times slower than fp32 on it; it pays on a GPU "
               "or a CPU with them", file=sys.stderr)
-
-    if replay_size is not None and replay_size < 1_000:
-        raise UserError(f"--replay-size must be at least 1000, got {replay_size}")
-    if prior_target is not None and prior_target not in PRIOR_TARGETS:
-        raise UserError(f"unknown --prior-target {prior_target!r}; choose from "
-                        f"{', '.join(PRIOR_TARGETS)}")
-    given = {"replay_size": replay_size, "prior_target": prior_target, "precision": precision}
-    return {k: v for k, v in given.items() if v is not None}
+    return opts
 
 
 def check_sweep_args(launch: SimpleNamespace, checkpoint_every: int) -> None:
@@ -131,7 +127,7 @@ def check_sweep_args(launch: SimpleNamespace, checkpoint_every: int) -> None:
 
 def run_sweep(section: str, tasks: list, launch: SimpleNamespace) -> None:
     """One overall progress bar over every cell's env steps; a line per finished cell."""
-    from divrepro.runs.sweep import run_local, run_ray
+    from divrepro.launch import run_local, run_ray
 
     per_task = {t.name: 0 for t in tasks}
     totals = {t.name: t.total_steps() for t in tasks}

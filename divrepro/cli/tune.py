@@ -23,10 +23,11 @@ tune_app = typer.Typer(help="Tune a method's settings on tuning seeds (1000 and 
                        no_args_is_help=True, rich_markup_mode=None)
 
 Grid = Annotated[list[str] | None, typer.Option(
-    help="knob=v1,v2,...; repeatable, the grid is their product. Knobs: lr, eps_start, "
-         "eps_final, eps_fraction, sigma0 (DQN family); actor_lr, critic_lr, ou_sigma, "
-         "param_delta (DDPG family); rule (distance, linear, fixed), alpha0, alpha_min, "
-         "alpha_max, delta, c, decay_fraction (the diversity term).")]
+    help="knob=v1,v2,...; repeatable, the grid is their product. Knobs are the configs' field "
+         "names: lr, eps_start, eps_final, exploration_fraction, noisy_sigma0 (DQN family); "
+         "actor_lr, critic_lr, ou_sigma, param_delta (DDPG family); rule (distance, linear, "
+         "fixed), alpha_init, alpha_min, alpha_max, delta, clip_c, decay_fraction (the "
+         "diversity term). Aliases: eps_fraction, sigma0, alpha0, c.")]
 RUNS_HELP = "Where run directories go (under tune/)."
 
 
@@ -49,45 +50,50 @@ def _tuning_selection(run: SimpleNamespace) -> SimpleNamespace:
 @run_options(3, 10_000, runs_help=RUNS_HELP)
 @GRID_CELLS
 def tune_gridworld(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = None) -> None:
-    """Train every setting of the grid x the tuning seeds of each cell; write sensitivity
-    tables and figures (runs under <runs-dir>/tune/gridworld/<cell>/<method>/<setting>/)."""
+    """Every setting of a grid x tuning seeds per gridworld cell, with sensitivity tables.
+
+    Runs go under <runs-dir>/tune/gridworld/<cell>/<method>/<setting>/, beside a sensitivity
+    table and figure per method."""
+    from divrepro.core.knobs import parse_grid
     from divrepro.sections.gridworld import SECTION
-    from divrepro.tuning import parse_grid
 
     knobs = parse_grid(grid or [])
-    names, methods, seeds, options = gridworld_selection(cells, _tuning_selection(run))
-    _tune(SECTION, names, methods, seeds, run, knobs, options, "last-10 success")
+    names, methods, seeds, opts = gridworld_selection(cells, _tuning_selection(run))
+    _tune(SECTION, names, methods, seeds, run, knobs, opts, "cpu", "last-10 success")
 
 
 @tune_app.command("mujoco")
 @run_options(3, 10_000, runs_help=RUNS_HELP)
 @named_cells("--task", MUJOCO_TASKS, MUJOCO_METHODS, device="cpu")
 def tune_mujoco(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = None) -> None:
-    """The DDPG family's grid x tuning seeds per task (members differing only in the
-    diversity settings, OU sigma or param_delta train as one ensemble); sensitivity tables and
-    figures under <runs-dir>/tune/mujoco/<task>/<method>/."""
+    """Every setting of a grid x tuning seeds per MuJoCo task, with sensitivity tables.
+
+    Members differing only in the diversity settings, OU sigma or param_delta train as one
+    ensemble; sensitivity tables and figures under <runs-dir>/tune/mujoco/<task>/<method>/."""
+    from divrepro.core.knobs import parse_grid
     from divrepro.sections.mujoco import SECTION
-    from divrepro.tuning import parse_grid
 
     knobs = parse_grid(grid or [])
     pairs, seeds = named_selection("mujoco", "--task", cells, _tuning_selection(run))
     names = list(dict.fromkeys(c for c, _ in pairs))
     methods = list(dict.fromkeys(m for _, m in pairs))
-    _tune(SECTION, names, methods, seeds, run, knobs, {},
+    _tune(SECTION, names, methods, seeds, run, knobs, SECTION.options(), cells.device,
           "last-10 success (last-10 return on a dense task)")
 
 
 def _tune(section: Any, names: list[str], methods: list[str], seeds: list[int],
-          run: SimpleNamespace, knobs: dict[str, list[Any]], options: dict[str, Any],
+          run: SimpleNamespace, knobs: dict[str, list[Any]], opts: Any, device: str,
           score: str) -> None:
-    """Train and summarise every (cell, method) grid of a ``divrepro tune`` command."""
+    """Train and summarise every (cell, method) grid of a ``divrepro tune`` command:
+    ``opts`` the section's options, ``device`` where the members train."""
+    from divrepro.core.knobs import KNOBS, grid_points
     from divrepro.report.sensitivity import (
         choose_setting,
         sensitivity_frame,
         tuned_members,
         write_sensitivity,
     )
-    from divrepro.tuning import KNOBS, grid_points, tune_cell
+    from divrepro.tuning import tune_cell
 
     n_points = len(grid_points(knobs))
     table = Table(title=f"Tuning: mean {score} over seeds {seeds[0]}-{seeds[-1]}")
@@ -99,17 +105,17 @@ def _tune(section: Any, names: list[str], methods: list[str], seeds: list[int],
                 total = section.resolve_steps(run.budget, cell, run.steps) * n_points * len(seeds)
                 bar = progress.add_task(f"tune {cell} {method}", total=total)
                 members = tune_cell(section, run.runs_dir, cell, method, knobs, seeds,
-                                    run.budget, run.steps, checkpoint_every=run.checkpoint_every,
+                                    run.budget, run.steps, options=opts, device=device,
+                                    checkpoint_every=run.checkpoint_every,
                                     on_steps=lambda k, bar=bar: progress.advance(bar, k),
-                                    log=lambda m: progress.console.print(f"divrepro: {m}"),
-                                    **options)
+                                    log=lambda m: progress.console.print(f"divrepro: {m}"))
                 progress.update(bar, completed=total)
                 out = members[0][2].parent.parent
                 df = sensitivity_frame(tuned_members(out))
                 all_knobs = [k for k in df.columns if k in KNOBS]
                 write_sensitivity(df, all_knobs, out, f"{cell} {method}")
                 chosen, active = choose_setting(df, section.config(
-                    cell, method, 1, **options).diversity is not None)
+                    cell, method, 1, opts).diversity is not None)
                 progress.console.print(f"{cell} {method}: the protocol's choice so far is "
                                        f"{chosen}{'' if active else ' (inactive)'}")
                 for _, row in df.iterrows():

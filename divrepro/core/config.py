@@ -7,9 +7,7 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-import numpy as np
-
-from divrepro.diversity import ALPHA_RULES, scheduled_alpha
+from divrepro.diversity import ALPHA_RULES
 
 
 @dataclass(frozen=True)
@@ -37,14 +35,6 @@ class DiversityConfig:
         if self.clip_c <= 0 or not 0 < self.alpha_min <= self.alpha_max:
             raise ValueError("need clip_c > 0 and 0 < alpha_min <= alpha_max")
 
-    def next_alpha(self, rule: str, alpha: np.ndarray, mean_distance: np.ndarray, step: int,
-                   total_steps: int) -> np.ndarray:
-        """alpha for the next update, per seed (E,) -> (E,): Eq. (8), bounded, or linear."""
-        return scheduled_alpha(
-            rule, alpha, mean_distance, step, delta=self.delta, alpha_min=self.alpha_min,
-            alpha_max=self.alpha_max, alpha_init=self.alpha_init,
-            decay_steps=int(self.decay_fraction * total_steps))
-
 
 class MethodConfig:
     """Mixin for ``@dataclass(frozen=True)`` configs with ``method`` and ``div`` fields.
@@ -67,17 +57,6 @@ class MethodConfig:
         set, else the method's own), or None for a baseline."""
         own = self.diversity_rules.get(self.method)  # type: ignore[attr-defined]
         return None if own is None else (self.div.rule or own)  # type: ignore[attr-defined]
-
-    def initial_alpha(self, n: int) -> np.ndarray:
-        """alpha_0 for each of ``n`` seeds (0 for a method without the diversity term)."""
-        div: DiversityConfig = self.div  # type: ignore[attr-defined]
-        return np.full(n, div.alpha_init if self.diversity else 0.0)
-
-    def next_alpha(self, alpha: np.ndarray, mean_distance: np.ndarray, step: int) -> np.ndarray:
-        """This method's alpha rule applied once: (E,) -> (E,)."""
-        assert self.diversity is not None
-        return self.div.next_alpha(  # type: ignore[attr-defined]
-            self.diversity, alpha, mean_distance, step, self.total_steps)  # type: ignore[attr-defined]
 
     def to_dict(self) -> dict[str, Any]:
         """The fields, tuples as lists (as they read back from config.json)."""

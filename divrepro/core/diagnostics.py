@@ -15,15 +15,10 @@ from typing import Any
 import numpy as np
 import torch
 
-DIAGNOSTIC_COLUMNS = ("updates", "distance_mean", "alpha_floor_share", "alpha_cap_share",
-                      "clipped_share", "grad_share")
+from divrepro.core.progress import DIAGNOSTIC_COLUMNS
+
 GRAD_EVERY = 10  # updates between two samples of the gradient share (it costs two backwards)
 _SUMS = ("updates", "distance", "floor", "cap", "clipped", "grad", "grad_n")
-
-
-def with_diagnostics(columns: tuple[str, ...]) -> tuple[str, ...]:
-    """A progress.csv's columns with the diagnostics inserted before the last (wall_time)."""
-    return (*columns[:-1], *DIAGNOSTIC_COLUMNS, columns[-1])
 
 
 class DiversityWindow:

@@ -17,6 +17,9 @@ import torch
 # A stream is numpy's default_rng([seed, id]) (:func:`numpy_stream`), or torch's generator seeded
 # seed * 1_000_003 + id (:func:`torch_stream`); every learner draws from these and nothing else.
 EPSILON, RANDOM_ACTION, REPLAY, NOISE, INIT = range(5)
+# The largest seed: torch's generator seed (seed * 1_000_003 + id) must fit 64 bits, and the
+# env reset seeds (seed + 1000 x updates, ALE's included) 31 bits over a paper budget.
+MAX_SEED = 1_000_000_000
 PERTURB = NOISE + 10  # parameter-noise perturbations (DDPG)
 CRITIC_INIT = INIT + 100  # DDPG's critic weights, apart from the actor's
 

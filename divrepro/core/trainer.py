@@ -13,7 +13,7 @@ from collections.abc import Callable
 from typing import Any, ClassVar
 
 from divrepro.core.precision import flush_denormals
-from divrepro.runs import PROGRESS_COLUMNS
+from divrepro.core.progress import PROGRESS_COLUMNS
 
 StepCallback = Callable[[int], None]
 

@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from divrepro.core.errors import UserError
-from divrepro.runs import PROGRESS_COLUMNS
+from divrepro.core.progress import PROGRESS_COLUMNS
 
 
 @dataclass

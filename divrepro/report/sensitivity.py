@@ -19,8 +19,8 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from divrepro.activity import cell_activity  # noqa: E402
+from divrepro.core.knobs import KNOBS, canonical_point  # noqa: E402
 from divrepro.report.load import load_run  # noqa: E402
-from divrepro.tuning import KNOBS  # noqa: E402
 
 
 def member_score(path: Path) -> tuple[float | None, float | None]:
@@ -36,12 +36,13 @@ def member_score(path: Path) -> tuple[float | None, float | None]:
 
 def tuned_members(method_dir: Path) -> list[tuple[dict[str, Any], int, Path]]:
     """Every member run under ``<runs-dir>/tune/<section>/<cell>/<method>/``, from all the
-    ``divrepro tune`` calls that wrote there: (setting, seed, path)."""
+    ``divrepro tune`` calls that wrote there: (setting, seed, path); a setting's knobs by
+    their field names, whatever name (alias) the run was tuned under."""
     out = []
     for cfg in sorted(Path(method_dir).glob("*/seed-*/config.json"),
                       key=lambda p: (p.parent.parent.name, int(p.parent.name[5:]))):
         run = json.loads(cfg.read_text())["run"]
-        out.append((run["tune"]["setting"], int(run["seed"]), cfg.parent))
+        out.append((canonical_point(run["tune"]["setting"]), int(run["seed"]), cfg.parent))
     return out
 
 

@@ -6,13 +6,11 @@ import numpy as np
 import pandas as pd
 
 from divrepro.activity import CELL_ACTIVE_MIN, INACTIVE, NOT_LOGGED, cell_activity
-from divrepro.paper import METHOD_LABELS, TABLE1
+from divrepro.paper import GRIDWORLD_SIZES, METHOD_LABELS, TABLE1, TABLE1_METHODS
 from divrepro.report.load import Run
-from divrepro.sections.gridworld import SIZES as GRIDWORLD_SIZES
-from divrepro.sections.gridworld import Gridworld
 from divrepro.stats import mean_sd
 
-GRIDWORLD_METHODS = Gridworld.default_methods
+GRIDWORLD_METHODS = TABLE1_METHODS
 
 REWARD_ORDER = ("deceptive", "sparse")
 

@@ -2,7 +2,7 @@
 
 ``<runs-dir>/<section>/<cell...>/<method>/seed-<k>/`` holds
 - ``config.json``: ``{"run": <what determines the result>, "meta": <versions, git commit, time>}``;
-- ``progress.csv``: one row per finished episode (columns in :data:`PROGRESS_COLUMNS`);
+- ``progress.csv``: one row per finished episode (columns: core/progress.py);
 - ``result.json``: written last; its presence marks the run finished;
 - section extras such as the gridworld's ``visits.npz``.
 
@@ -27,10 +27,7 @@ import numpy as np
 
 from divrepro import __version__
 from divrepro.core.errors import UserError
-
-PROGRESS_COLUMNS = (
-    "step", "episode", "return", "length", "success", "epsilon", "alpha", "distance", "wall_time",
-)
+from divrepro.core.progress import PROGRESS_COLUMNS
 
 
 @dataclass

@@ -1,6 +1,6 @@
 """The one checkpoint/resume loop every section uses (gridworld, MuJoCo and Atari).
 
-A trainer (a core.trainer.Trainer: DQN, DDPG, A2C) exposes ``step``, ``finished``, ``rows``,
+A trainer is a core.trainer.Trainer (DQN, DDPG, A2C): ``step``, ``finished``, ``rows``,
 ``elapsed``, ``run(until, on_steps, should_stop)``, ``state_dict()`` and ``load_state_dict()``;
 the caller holds the run directories' locks.
 """
@@ -11,31 +11,11 @@ import signal
 import threading
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 from divrepro import runs
+from divrepro.core.trainer import Trainer
 from divrepro.runs import checkpoint, locks
-
-# Env steps between checkpoints: about 1% overhead for a 5-seed gridworld cell.
-DEFAULT_CHECKPOINT_EVERY = 10_000
-
-
-class Trainer(Protocol):
-    step: int
-    elapsed: float
-    rows: list[list[dict[str, Any]]]
-
-    @property
-    def finished(self) -> bool: ...
-
-    def run(self, until: int | None = None, on_steps: Callable[[int], None] | None = None,
-            report_every: int = 1000, should_stop: Callable[[], bool] | None = None) -> None: ...
-
-    def state_dict(self) -> dict[str, Any]: ...
-
-    def seed_state(self) -> dict[str, Any]: ...
-
-    def load_state_dict(self, state: dict[str, Any]) -> None: ...
 
 
 class StopFlag:
@@ -117,7 +97,7 @@ def finish_runs(
     per_seed = trainer.seed_state()
     for k, path in enumerate(paths):
         runs.write_progress(path, trainer.rows[k],
-                            getattr(trainer, "columns", runs.PROGRESS_COLUMNS))
+                            trainer.columns)
         if extra is not None:
             extra(k, path)
         runs.write_result(path, trainer.rows[k], {

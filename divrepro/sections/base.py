@@ -3,15 +3,17 @@
 A *cell* is one (setting, method) pair of a section: ``sparse-50`` / ``div-dqn`` of the
 gridworld, ``SparseReacher`` / ``ddpg-ou`` of MuJoCo, ``Freeway`` / ``a2c`` of Atari. Each
 section (gridworld.py, mujoco.py, atari.py) subclasses :class:`Section` once: its cells, its
-budgets, its defaults, its config and trainer for a cell. ``divrepro <section>``,
-``divrepro sweep <section>`` (local or Ray) and ``divrepro bench <section>`` all go through it,
-and :func:`run_cell` is the only place a cell is trained.
+budgets, its defaults, its options, its config and trainer for a cell. ``divrepro <section>``,
+``divrepro sweep <section>`` (local or Ray), ``divrepro tune`` and ``divrepro bench <section>``
+all go through it; :func:`train_group` is the one place runs are trained (:func:`run_cell` for
+a cell's seeds, tuning.py for a grid's members).
 """
 
 from __future__ import annotations
 
 import sys
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -40,18 +42,25 @@ def _stderr(msg: str) -> None:
     print(f"divrepro: {msg}", file=sys.stderr, flush=True)
 
 
+@dataclass(frozen=True)
+class NoOptions:
+    """The options of a section that has none of its own (MuJoCo)."""
+
+
 class Section:
     """One section of the paper. Subclasses fill in the class attributes and four methods.
 
-    ``options`` are a section's own knobs that change a run (the gridworld's ``obs``, Atari's
-    ``replay_size``), passed as keywords to :meth:`config`, :meth:`run_spec` and
-    :meth:`make_trainer`; ``device`` is where the networks run.
+    ``options_type`` is the section's frozen options dataclass (the gridworld's input reading
+    and env changes, Atari's replay size, prior target and precision): built and validated
+    once by the CLI and passed, unchanged, to :meth:`config`, :meth:`env_spec` and
+    :meth:`make_trainer` through :func:`run_cell`, the sweeps and tuning.
     """
 
     name: ClassVar[str]
     methods: ClassVar[tuple[str, ...]]
     default_methods: ClassVar[tuple[str, ...]]
     default_seeds: ClassVar[int]
+    options_type: ClassVar[type] = NoOptions
     batch_seeds: ClassVar[bool] = True  # train a cell's seeds as one ensemble
     checkpoint_every: ClassVar[int] = 10_000
 
@@ -59,20 +68,31 @@ class Section:
         """Env (agent) steps per seed of ``cell`` at a named budget."""
         raise NotImplementedError
 
-    def config(self, cell: str, method: str, total_steps: int, **options: Any) -> Any:
+    def config(self, cell: str, method: str, total_steps: int, opts: Any) -> Any:
         """The learner config of a cell at ``total_steps`` steps per seed."""
         raise NotImplementedError
 
-    def env_spec(self, cell: str, **options: Any) -> dict[str, Any]:
+    def env_spec(self, cell: str, opts: Any) -> dict[str, Any]:
         """What config.json's ``run.env`` records of the cell's environment."""
         raise NotImplementedError
 
     def make_trainer(self, cell: str, cfg: Any, seeds: list[int], device: torch.device,
-                     **options: Any) -> Trainer:
+                     opts: Any, members: list[Any] | None = None) -> Trainer:
+        """The cell's trainer; ``members``: one config per seed when they differ (a tuning
+        grid, core/members.py), where the section's learner allows it."""
         raise NotImplementedError
 
     def check_cell(self, cell: str) -> None:
         """Raise UserError for a cell this section does not have."""
+
+    def options(self, opts: Any = None) -> Any:
+        """``opts``, or the defaults; TypeError for another section's options."""
+        if opts is None:
+            return self.options_type()
+        if not isinstance(opts, self.options_type):
+            raise TypeError(f"the {self.name} section takes {self.options_type.__name__}, "
+                            f"not {type(opts).__name__}")
+        return opts
 
     def write_extras(self, trainer: Trainer, k: int, path: Path) -> None:
         """Files a run adds beside progress.csv (the gridworld's visit counts)."""
@@ -84,39 +104,58 @@ class Section:
         return steps if steps is not None else self.steps(budget, cell)
 
     def run_spec(self, cell: str, method: str, seed: int, budget: str, cfg: Any,
-                 **options: Any) -> dict[str, Any]:
+                 opts: Any) -> dict[str, Any]:
         """Everything that determines a run's result: what config.json's ``run`` holds."""
-        return {"section": self.name, "env": self.env_spec(cell, **options), "method": method,
+        return {"section": self.name, "env": self.env_spec(cell, opts), "method": method,
                 "seed": seed, "budget": budget, "agent": cfg.to_dict()}
 
     def paths_and_specs(self, runs_dir: Path, cell: str, method: str, seeds: list[int],
-                        budget: str, steps: int | None, **options: Any
+                        budget: str, steps: int | None, opts: Any
                         ) -> tuple[Any, dict[int, Path], dict[int, dict[str, Any]]]:
-        cfg = self.config(cell, method, self.resolve_steps(budget, cell, steps), **options)
+        cfg = self.config(cell, method, self.resolve_steps(budget, cell, steps), opts)
         paths = {s: runs.seed_dir(runs_dir, self.name, cell, method, s) for s in seeds}
-        specs = {s: self.run_spec(cell, method, s, budget, cfg, **options) for s in seeds}
+        specs = {s: self.run_spec(cell, method, s, budget, cfg, opts) for s in seeds}
         return cfg, paths, specs
 
     def check_runs(self, runs_dir: Path, cells: list[tuple[str, str]], seeds: list[int],
-                   budget: str, steps: int | None, **options: Any) -> None:
+                   budget: str, steps: int | None, opts: Any = None) -> None:
         """Refuse, before anything trains, run directories that hold another configuration."""
+        opts = self.options(opts)
         runs.check_writable(runs_dir)
         for cell, method in cells:
             _, paths, specs = self.paths_and_specs(runs_dir, cell, method, seeds, budget,
-                                                   steps, **options)
+                                                   steps, opts)
             for s in seeds:
                 runs.run_status(paths[s], specs[s])
 
 
+def train_group(
+    section: Section, cell: str, cfg: Any, seeds: list[int], paths: list[Path],
+    specs: list[dict[str, Any]], device: torch.device, opts: Any, label: str,
+    checkpoint_every: int, on_steps: Callable[[int], None] | None, log: Callable[[str], None],
+    members: list[Any] | None = None,
+) -> Trainer:
+    """Train one group of runs whose locks the caller holds as one trainer (``members``: one
+    config per run when they differ, a tuning grid's points), resuming from their common
+    checkpoint, then write their run directories. Returns the closed trainer (its rows)."""
+    if device.type == "cpu":
+        torch.set_num_threads(1)
+    trainer = section.make_trainer(cell, cfg, seeds, device, opts, members=members)
+    train_resumable(trainer, paths, specs, label, checkpoint_every, on_steps, log)
+    finish_runs(trainer, paths, cfg.total_steps, len(seeds),
+                extra=lambda k, path: section.write_extras(trainer, k, path))
+    trainer.close()
+    return trainer
+
+
 def run_cell(
     section: Section, runs_dir: Path, cell: str, method: str, seeds: list[int], budget: str,
-    steps: int | None = None, *, batch: bool | None = None,
+    steps: int | None = None, *, options: Any = None, batch: bool | None = None,
     on_steps: Callable[[int], None] | None = None, checkpoint_every: int | None = None,
     wait_for_lock: bool = True, log: Callable[[str], None] = _stderr, device: str = "cpu",
-    **options: Any,
 ) -> list[SeedOutcome]:
     """Train the unfinished seeds of one cell (together when the section batches) and write
-    their run directories.
+    their run directories. ``options``: the section's options (its defaults if None).
 
     Finished runs are skipped; a directory with a different config raises UserError before
     anything is trained; a partial run resumes from its checkpoint; Ctrl-C writes a checkpoint
@@ -126,21 +165,16 @@ def run_cell(
     from divrepro.core.device import resolve_device
 
     section.check_cell(cell)
+    opts = section.options(options)
     dev = resolve_device(device)
     every = checkpoint_every or section.checkpoint_every
     cfg, paths, specs = section.paths_and_specs(runs_dir, cell, method, seeds, budget, steps,
-                                                **options)
+                                                opts)
 
     def train(mine: list[int]) -> list[SeedOutcome]:
-        if dev.type == "cpu":
-            torch.set_num_threads(1)
-        trainer = section.make_trainer(cell, cfg, mine, dev, **options)
-        group = [paths[s] for s in mine]
-        train_resumable(trainer, group, [specs[s] for s in mine],
-                        f"{cell} {method} seeds {mine}", every, on_steps, log)
-        finish_runs(trainer, group, cfg.total_steps, len(mine),
-                    extra=lambda k, path: section.write_extras(trainer, k, path))
-        trainer.close()
+        trainer = train_group(section, cell, cfg, mine, [paths[s] for s in mine],
+                              [specs[s] for s in mine], dev, opts,
+                              f"{cell} {method} seeds {mine}", every, on_steps, log)
         return [SeedOutcome(s, "trained", runs.last_ten_average(trainer.rows[k]), paths[s])
                 for k, s in enumerate(mine)]
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -12,8 +12,9 @@ import torch
 
 from divrepro import runs
 from divrepro.algos.dqn import DQNConfig
-from divrepro.algos.dqn_collectors import VectorDQNTrainer
+from divrepro.algos.dqn_trainer import VectorDQNTrainer
 from divrepro.core.errors import UserError
+from divrepro.core.knobs import apply_point
 from divrepro.core.trainer import Trainer
 from divrepro.envs.gridworld import (
     REWARD_SETTINGS,
@@ -21,28 +22,53 @@ from divrepro.envs.gridworld import (
     check_size,
     default_max_steps,
 )
+from divrepro.paper import GRIDWORLD_METHODS, GRIDWORLD_SIZES, TABLE1_METHODS
 from divrepro.sections.base import Section, learning_starts_for
-from divrepro.sections.base import run_cell as run_section_cell
 
-SIZES = (50, 100, 200)
-METHODS = ("dqn", "noisy-dqn", "div-dqn", "div-dqn-linear")
+SIZES = GRIDWORLD_SIZES
+METHODS = GRIDWORLD_METHODS
 OBS_ENCODINGS = ("scaled", "raw")
 
 # The settings each method runs with under each input reading: what `divrepro tune` chose on
 # the tuning seeds (REPRODUCE.md, "Tuning protocol"); a method not listed keeps DQNConfig's
-# defaults. Keys are `divrepro tune --grid` knobs (divrepro/tuning.py).
+# defaults. Keys are DQNConfig's (and its DiversityConfig's) field names (core/knobs.py).
 PRESETS: dict[str, dict[str, dict[str, Any]]] = {
     "scaled": {  # tuned on deceptive-50, seeds 1000-1002
-        "dqn": {"lr": 1e-4, "eps_fraction": 0.3},
-        "noisy-dqn": {"lr": 1e-4, "sigma0": 0.25},
-        "div-dqn": {"rule": "fixed", "alpha0": 0.1, "c": 0.01},
+        "dqn": {"lr": 1e-4, "exploration_fraction": 0.3},
+        "noisy-dqn": {"lr": 1e-4, "noisy_sigma0": 0.25},
+        "div-dqn": {"rule": "fixed", "alpha_init": 0.1, "clip_c": 0.01},
     },
     "raw": {  # tuned on sparse-50, seeds 1000-1002
-        "dqn": {"lr": 1e-4, "eps_fraction": 0.3},
-        "noisy-dqn": {"lr": 1e-4, "sigma0": 0.25},
-        "div-dqn": {"rule": "fixed", "alpha0": 0.1, "c": 0.01},
+        "dqn": {"lr": 1e-4, "exploration_fraction": 0.3},
+        "noisy-dqn": {"lr": 1e-4, "noisy_sigma0": 0.25},
+        "div-dqn": {"rule": "fixed", "alpha_init": 0.1, "clip_c": 0.01},
     },
 }
+
+
+@dataclass(frozen=True)
+class GridworldOptions:
+    """The gridworld's options: the network's input reading and the env changes of the
+    baseline-gap study (sections/gridworld_gap.py). Defaults are Table 1's cells.
+
+    ``obs``: scaled (coordinates in [-1, 1]) or raw; ``goal``: (row, col), default the far
+    corner; ``max_steps``: the time limit, default 4 x size; ``timeout_terminal``: a time-out
+    ends the episode without a bootstrap; ``gamma``: the discount, default DQNConfig's;
+    ``study``: (study, variant) of a side study, recorded in config.json.
+    """
+
+    obs: str = "scaled"
+    goal: tuple[int, int] | None = None
+    max_steps: int | None = None
+    timeout_terminal: bool = False
+    gamma: float | None = None
+    study: tuple[str, str] | None = None
+
+    def __post_init__(self) -> None:
+        if self.obs not in OBS_ENCODINGS:
+            raise UserError(f"unknown --obs {self.obs!r}; choose scaled or raw")
+        if self.max_steps is not None and self.max_steps < 1:
+            raise UserError(f"max_steps must be at least 1, got {self.max_steps}")
 
 
 def cell_name(reward: str, size: int) -> str:
@@ -77,61 +103,58 @@ def encoder(obs: str, size: int) -> Callable[[np.ndarray], np.ndarray]:
 class Gridworld(Section):
     name = "gridworld"
     methods = METHODS
-    default_methods = ("dqn", "noisy-dqn", "div-dqn")
+    default_methods = TABLE1_METHODS
     default_seeds = 10
+    options_type = GridworldOptions
 
     def steps(self, budget: str, cell: str) -> int:
         """``paper``: 2,000 x size env steps per seed (the paper gives no budget); ``smoke``
         2,000."""
         return 2_000 if budget == "smoke" else 2_000 * parse_cell(cell)[1]
 
-    def config(self, cell: str, method: str, total_steps: int, obs: str = "scaled",
-               gamma: float | None = None, **options: Any) -> DQNConfig:
-        """DQNConfig's defaults with the method's preset for the input reading ``obs``;
-        ``gamma`` overrides the discount (the baseline-gap study)."""
-        from divrepro.tuning import apply_point
-
+    def config(self, cell: str, method: str, total_steps: int, opts: GridworldOptions
+               ) -> DQNConfig:
+        """DQNConfig's defaults with the method's preset for the input reading ``opts.obs``;
+        ``opts.gamma`` overrides the discount (the baseline-gap study)."""
         cfg = DQNConfig(method=method, total_steps=total_steps,
                         learning_starts=learning_starts_for(total_steps))
-        cfg = apply_point(cfg, PRESETS.get(obs, {}).get(method, {}))
-        return cfg if gamma is None else replace(cfg, gamma=gamma)
+        cfg = apply_point(cfg, PRESETS.get(opts.obs, {}).get(method, {}))
+        return cfg if opts.gamma is None else replace(cfg, gamma=opts.gamma)
 
-    def env_spec(self, cell: str, obs: str = "scaled", goal: tuple[int, int] | None = None,
-                 max_steps: int | None = None, timeout_terminal: bool = False,
-                 **options: Any) -> dict[str, Any]:
+    def env_spec(self, cell: str, opts: GridworldOptions) -> dict[str, Any]:
         """The env's settings; ``obs``, ``goal`` and ``timeout_terminal`` are recorded only
         when not the default, so older configurations still match."""
         reward, size = parse_cell(cell)
         env: dict[str, Any] = {"id": "divrepro/Gridworld-v0", "reward": reward, "size": size,
-                               "max_steps": max_steps or default_max_steps(size)}
-        if obs != "scaled":
-            env["obs"] = obs
-        if goal is not None:
-            env["goal"] = list(goal)
-        if timeout_terminal:
+                               "max_steps": opts.max_steps or default_max_steps(size)}
+        if opts.obs != "scaled":
+            env["obs"] = opts.obs
+        if opts.goal is not None:
+            env["goal"] = list(opts.goal)
+        if opts.timeout_terminal:
             env["timeout_terminal"] = True
         return env
 
     def run_spec(self, cell: str, method: str, seed: int, budget: str, cfg: DQNConfig,
-                 obs: str = "scaled", study: dict[str, str] | None = None,
-                 **options: Any) -> dict[str, Any]:
+                 opts: GridworldOptions) -> dict[str, Any]:
         """The base spec plus ``preset``: the input reading whose tuned settings (PRESETS)
         the run used; ``study`` marks a run of a side study (gridworld_gap.py), which no
         Table 1 reads."""
-        spec = {**super().run_spec(cell, method, seed, budget, cfg, obs=obs, **options),
-                "preset": obs}
-        return spec if study is None else {**spec, "study": study}
+        spec = {**super().run_spec(cell, method, seed, budget, cfg, opts), "preset": opts.obs}
+        if opts.study is None:
+            return spec
+        return {**spec, "study": {"name": opts.study[0], "variant": opts.study[1]}}
 
     def make_trainer(self, cell: str, cfg: DQNConfig, seeds: list[int],
-                     device: torch.device, obs: str = "scaled",
-                     members: list[DQNConfig] | None = None, goal: tuple[int, int] | None = None,
-                     max_steps: int | None = None, timeout_terminal: bool = False,
-                     **options: Any) -> Trainer:
+                     device: torch.device, opts: GridworldOptions,
+                     members: list[DQNConfig] | None = None) -> Trainer:
         """``members``: one config per seed when they differ (a tuning grid, core/members.py);
-        ``goal``, ``max_steps`` and ``timeout_terminal`` change the env (envs/gridworld.py)."""
+        ``opts`` may change the env (envs/gridworld.py)."""
         reward, size = parse_cell(cell)
-        env = VecGridworld(len(seeds), size, reward, max_steps, goal, timeout_terminal)
-        return VectorDQNTrainer(cfg, env, seeds, encoder(obs, size), 2, 4, members=members)
+        env = VecGridworld(len(seeds), size, reward, opts.max_steps, opts.goal,
+                           opts.timeout_terminal)
+        return VectorDQNTrainer(cfg, env, seeds, encoder(opts.obs, size), 2, 4,
+                                members=members)
 
     def write_extras(self, trainer: Trainer, k: int, path: Path) -> None:
         """``visits.npz``: the cells seed k entered (flat ids row * size + col) and how often,
@@ -158,18 +181,3 @@ class Gridworld(Section):
 
 
 SECTION = Gridworld()
-
-
-def gridworld_config(method: str, budget: str, size: int, steps: int | None = None
-                     ) -> DQNConfig:
-    """The DQN configuration of one gridworld cell (either reward)."""
-    cell = cell_name("sparse", size)
-    return SECTION.config(cell, method, SECTION.resolve_steps(budget, cell, steps))
-
-
-def run_cell(runs_dir: Path, reward: str, size: int, method: str, seeds: list[int],
-             budget: str, steps: int | None = None, batch: bool = True,
-             **kwargs: Any) -> list[runs.SeedOutcome]:
-    """:func:`sections.base.run_cell` for the cell ``<reward>-<size>``."""
-    return run_section_cell(SECTION, runs_dir, cell_name(reward, size), method, seeds, budget,
-                            steps, batch=batch, **kwargs)

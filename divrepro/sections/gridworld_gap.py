@@ -12,11 +12,11 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from divrepro.runs import SeedOutcome
-from divrepro.sections.base import run_cell
-from divrepro.sections.gridworld import SECTION
+if TYPE_CHECKING:  # the report reads VARIANTS without loading torch
+    from divrepro.runs import SeedOutcome
+    from divrepro.sections.gridworld import GridworldOptions
 
 STUDY = "baseline-gap"
 CELL = "sparse-50"
@@ -39,18 +39,24 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
 }
 
 
-def variant_options(name: str) -> dict[str, Any]:
-    """The options a variant passes to the gridworld section, ``study`` included."""
+def variant_options(name: str) -> GridworldOptions:
+    """The gridworld options of a variant, its ``study`` included."""
+    from divrepro.sections.gridworld import GridworldOptions
+
     if name not in VARIANTS:
         raise KeyError(f"unknown variant {name!r}; choose from {', '.join(VARIANTS)}")
-    return {**VARIANTS[name][1], "study": {"name": STUDY, "variant": name}}
+    return GridworldOptions(**VARIANTS[name][1], study=(STUDY, name))
 
 
 def run_variant(runs_dir: Path, name: str, seeds: list[int], budget: str,
                 steps: int | None = None, **kwargs: Any) -> list[SeedOutcome]:
-    """Train (or skip, when finished) one variant's DQN runs on sparse 50x50."""
+    """Train (or skip, when finished) one variant's DQN runs on sparse 50x50; ``kwargs`` go to
+    sections.base.run_cell (batch, on_steps, log, checkpoint_every)."""
+    from divrepro.sections.base import run_cell
+    from divrepro.sections.gridworld import SECTION
+
     return run_cell(SECTION, Path(runs_dir) / name, CELL, METHOD, seeds, budget, steps,
-                    **variant_options(name), **kwargs)
+                    options=variant_options(name), **kwargs)
 
 
 def run_gap(runs_dir: Path, names: list[str], seeds: list[int], budget: str,

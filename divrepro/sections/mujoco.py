@@ -2,20 +2,18 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import torch
 
 import divrepro.envs  # noqa: F401  (registers the sparse and arm tasks)
-from divrepro import runs
 from divrepro.algos.ddpg import METHODS, DDPGConfig
 from divrepro.algos.ddpg_trainer import DDPGTrainer
 from divrepro.core.errors import UserError
+from divrepro.core.knobs import apply_point
 from divrepro.paper import MUJOCO_SPARSE_STEPS
-from divrepro.sections.base import Section, learning_starts_for
-from divrepro.sections.base import run_cell as run_section_cell
+from divrepro.sections.base import NoOptions, Section, learning_starts_for
 
 # Thrower and Striker: gymnasium dropped them; ours are in divrepro/envs/arm_tasks.py.
 TASKS = {
@@ -32,10 +30,11 @@ PAPER_STEPS = MUJOCO_SPARSE_STEPS
 
 # The settings each method runs with: what `divrepro tune mujoco` chose on SparseReacher's
 # tuning seeds 1000-1002 (REPRODUCE.md, "Div-DDPG with its term switched on"). Keys are
-# `divrepro tune --grid` knobs (divrepro/tuning.py); config.json records the result.
+# DDPGConfig's (and its DiversityConfig's) field names (core/knobs.py); config.json records
+# the result.
 PRESETS: dict[str, dict[str, Any]] = {
-    "ddpg-div-dis": {"delta": 0.6, "c": 4.0},
-    "ddpg-div-linear": {"alpha0": 1.0, "c": 4.0},
+    "ddpg-div-dis": {"delta": 0.6, "clip_c": 4.0},
+    "ddpg-div-linear": {"alpha_init": 1.0, "clip_c": 4.0},
     "ddpg-param": {"param_delta": 0.1},
     "ddpg-ou": {"ou_sigma": 0.5},
 }
@@ -58,34 +57,22 @@ class Mujoco(Section):
         if cell not in TASKS:
             raise UserError(f"unknown task {cell!r}; choose from {', '.join(TASKS)}")
 
-    def config(self, cell: str, method: str, total_steps: int, **options: Any) -> DDPGConfig:
+    def config(self, cell: str, method: str, total_steps: int, opts: NoOptions
+               ) -> DDPGConfig:
         """DDPGConfig's defaults with the method's tuned preset (PRESETS)."""
-        from divrepro.tuning import apply_point
-
         cfg = DDPGConfig(method=method, total_steps=total_steps,
                          learning_starts=learning_starts_for(total_steps))
         return apply_point(cfg, PRESETS.get(method, {}))
 
-    def env_spec(self, cell: str, **options: Any) -> dict[str, Any]:
+    def env_spec(self, cell: str, opts: NoOptions) -> dict[str, Any]:
         return {"id": TASKS[cell], "task": cell}
 
     def make_trainer(self, cell: str, cfg: DDPGConfig, seeds: list[int],
-                     device: torch.device, members: list[DDPGConfig] | None = None,
-                     **options: Any) -> DDPGTrainer:
+                     device: torch.device, opts: NoOptions,
+                     members: list[DDPGConfig] | None = None) -> DDPGTrainer:
         """``members``: one config per seed when they differ (a tuning grid, core/members.py)."""
         return DDPGTrainer(cfg, lambda: gym.make(TASKS[cell]), seeds, device=device,
                            members=members)
 
 
 SECTION = Mujoco()
-
-
-def mujoco_steps(budget: str, task: str) -> int:
-    return SECTION.resolve_steps(budget, task, None)
-
-
-def run_cell(runs_dir: Path, task: str, method: str, seeds: list[int], budget: str,
-             steps: int | None = None, **kwargs: Any) -> list[runs.SeedOutcome]:
-    """:func:`sections.base.run_cell` for one MuJoCo task."""
-    kwargs.setdefault("log", lambda msg: None)
-    return run_section_cell(SECTION, runs_dir, task, method, seeds, budget, steps, **kwargs)

@@ -99,8 +99,8 @@ def test_div_ddpg_alpha_follows_its_rule_inside_the_learner(method, delta, expec
     cfg = replace(cfg, div=replace(cfg.div, delta=delta, alpha_init=1.0))
     trainer = DDPGTrainer(cfg, lambda: gym.make("divrepro/SparseReacher-v0"), [0, 1])
     trainer.run()
-    assert trainer.learner.alpha == pytest.approx([expected] * 2, rel=1e-9)
-    assert np.isfinite(trainer.learner.last_distance).all()
+    assert trainer.learner.term.alpha == pytest.approx([expected] * 2, rel=1e-9)
+    assert np.isfinite(trainer.learner.term.last_distance).all()
     trainer.close()
 
 
@@ -205,7 +205,7 @@ def test_div_ddpg_diagnostics_by_hand():
     share = float(g_div.norm() / (g_q.norm() + g_div.norm()))
     distance = float(((pi.detach() - batch["actions"]) ** 2).mean())
     learner.update(batch, 0)
-    w = learner.window.pop(0)
+    w = learner.term.window.pop(0)
     assert w["updates"] == 1
     assert w["distance_mean"] == pytest.approx(distance, rel=1e-5)
     assert w["grad_share"] == pytest.approx(share, rel=1e-4)
@@ -217,7 +217,7 @@ def test_div_ddpg_diagnostics_see_clipping_and_alpha_at_its_floor():
     alpha fixed at its floor: floor share 1."""
     learner, batch = _div_learner_and_batch(alpha=1e-3, clip_c=1e-9, alpha_min=1e-3)
     learner.update(batch, 0)
-    w = learner.window.pop(0)
+    w = learner.term.window.pop(0)
     assert (w["clipped_share"], w["grad_share"], w["alpha_floor_share"]) == (1.0, 0.0, 1.0)
 
 
@@ -234,13 +234,14 @@ def test_div_ddpg_progress_carries_the_diagnostics_and_baselines_leave_them_empt
 
 
 def test_mujoco_configs_carry_the_tuned_presets():
+    from divrepro.core.knobs import KNOBS
     from divrepro.sections.mujoco import PRESETS, SECTION
-    from divrepro.tuning import KNOBS
 
     for method, point in PRESETS.items():
-        cfg = SECTION.config("SparseReacher", method, 1_000)
+        cfg = SECTION.config("SparseReacher", method, 1_000, SECTION.options())
         for knob, value in point.items():
             field = KNOBS[knob][0]
             got = getattr(cfg.div, field[4:]) if field.startswith("div.") else getattr(cfg, field)
             assert got == value, (method, knob)
-    assert SECTION.config("SparseReacher", "ddpg-div-dis", 1_000).div.delta == 0.6
+    assert SECTION.config("SparseReacher", "ddpg-div-dis", 1_000,
+                          SECTION.options()).div.delta == 0.6

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from divrepro.algos.dqn import DQNConfig
-from divrepro.algos.dqn_collectors import VectorDQNTrainer
+from divrepro.algos.dqn_trainer import VectorDQNTrainer
 from divrepro.envs.gridworld import VecGridworld
 from divrepro.sections.gridworld import encode_coordinates
 

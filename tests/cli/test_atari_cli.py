@@ -10,14 +10,14 @@ import numpy as np
 import pandas as pd
 import pytest
 import torch
+from support import atari_dqn_config, run_atari
 
-from divrepro.algos import a2c, dqn_collectors
+from divrepro.algos import a2c, a2c_trainer, dqn_trainer
 from divrepro.envs.atari import make_env
 from divrepro.report.build import build_report
 from divrepro.report.load import Run
 from divrepro.report.scores import atari_aggregate, human_normalised
 from divrepro.runs import checkpoint
-from divrepro.sections import atari as ar
 
 CLI = [sys.executable, "-m", "divrepro.cli.app"]
 
@@ -54,7 +54,7 @@ def test_atari_cli_smoke_then_skip_and_bad_inputs(tmp_path):
 
 def test_report_renders_atari_curves_and_scores(tmp_path):
     for method in ("a2c", "div-a2c-pro", "dqn"):
-        ar.run_cell(tmp_path / "runs", "CartPole-v1", method, [0, 1], "smoke", steps=3_000,
+        run_atari(tmp_path / "runs", "CartPole-v1", method, [0, 1], "smoke", steps=3_000,
                     device="cpu")
     written = build_report(tmp_path / "runs", tmp_path / "rep")
     names = {p.name for p in written}
@@ -97,16 +97,16 @@ def test_atari_aggregate_keeps_budgets_apart():
 @pytest.mark.parametrize("family", ["dqn", "a2c"])
 def test_resume_continues_from_a_checkpoint(family):
     if family == "dqn":
-        cfg = ar.atari_dqn_config(method="div-dqn-dis", total_steps=600, learning_starts=100,
+        cfg = atari_dqn_config(method="div-dqn-dis", total_steps=600, learning_starts=100,
                                  buffer_size=600)
 
         def make():
-            return dqn_collectors.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
+            return dqn_trainer.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
     else:
         cfg = a2c.A2CConfig(method="div-a2c-pro", total_steps=1_600, num_envs=4, prior_every=2)
 
         def make():
-            return a2c.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
+            return a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
     part = make()
     part.run(until=cfg.total_steps // 2)
     blob = checkpoint.encode(checkpoint.split(part.state_dict(), 0))
@@ -115,7 +115,7 @@ def test_resume_continues_from_a_checkpoint(family):
     # the whole state: networks, optimiser, replay, RNG streams, alpha, priors, counters
     assert_same_state(resumed.state_dict(), part.state_dict())
     if family == "a2c":
-        assert len(resumed.priors) == len(part.priors) > 0
+        assert len(resumed.learner.priors) == len(part.learner.priors) > 0
     resumed.run()
     assert resumed.finished and resumed.rows[0][-1]["step"] <= cfg.total_steps
     again = make()  # the same checkpoint resumed twice continues the same way
@@ -154,11 +154,11 @@ def assert_same_state(a, b, path: str = "") -> None:
 def test_a_real_ale_run_resumed_twice_continues_the_same_way():
     """Freeway, Div-DQN: a checkpoint at step 150 resumed twice gives identical rows and states
     (a resumed ALE run starts a fresh episode, so it is compared with itself)."""
-    cfg = ar.atari_dqn_config(method="div-dqn-dis", total_steps=300, learning_starts=100,
+    cfg = atari_dqn_config(method="div-dqn-dis", total_steps=300, learning_starts=100,
                              buffer_size=300, train_freq=4)
 
     def make():
-        return dqn_collectors.FrameDQNTrainer(cfg, lambda: make_env("Freeway", 1, 0), 0)
+        return dqn_trainer.FrameDQNTrainer(cfg, lambda: make_env("Freeway", 1, 0), 0)
 
     part = make()
     part.run(until=150)

@@ -73,6 +73,7 @@ def test_help_and_version():
     ["gridworld", "--seeds", "x"],
     ["gridworld", "--seeds", "0"],
     ["gridworld", "--seed", "-1"],
+    ["gridworld", "--seed", "18446744073709551616"],  # once a traceback from core/rng.py
     ["gridworld", "--seeds", "2", "--seed", "1"],
     ["gridworld", "--budget", "huge"],
     ["gridworld", "--steps", "0"],

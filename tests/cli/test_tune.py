@@ -24,10 +24,11 @@ def test_tune_smoke_writes_members_and_sensitivity(tmp_path):
     method_dir = tmp_path / "tune" / "gridworld" / "sparse-10" / "div-dqn"
     members = sorted(method_dir.glob("*/seed-*/result.json"))
     assert [p.parent.relative_to(method_dir).as_posix() for p in members] == [
-        "delta=0.0001,c=0.01/seed-1000", "delta=0.0001,c=0.01/seed-1001",
-        "delta=0.01,c=0.01/seed-1000", "delta=0.01,c=0.01/seed-1001"]
+        # the alias c is recorded under its field name, clip_c (core/knobs.py)
+        "delta=0.0001,clip_c=0.01/seed-1000", "delta=0.0001,clip_c=0.01/seed-1001",
+        "delta=0.01,clip_c=0.01/seed-1000", "delta=0.01,clip_c=0.01/seed-1001"]
     run = json.loads((members[2].parent / "config.json").read_text())["run"]
-    assert run["agent"]["div"]["delta"] == 0.01 and run["tune"]["setting"]["c"] == 0.01
+    assert run["agent"]["div"]["delta"] == 0.01 and run["tune"]["setting"]["clip_c"] == 0.01
     progress = pd.read_csv(members[2].parent / "progress.csv")
     assert progress["updates"].sum() > 1_000 and progress["grad_share"].notna().any()
     table = pd.read_csv(method_dir / "sensitivity.csv")
@@ -48,7 +49,7 @@ def test_tune_refuses_evaluation_seeds_and_bad_knobs(tmp_path):
     r = divrepro(*base, "--method", "dqn", "--grid", "delta=1e-3")
     assert r.returncode == 2 and "no diversity term" in r.stderr
     r = divrepro(*base, "--method", "dqn", "--grid", "speed=3")
-    assert r.returncode == 2 and "unknown --grid knob" in r.stderr
+    assert r.returncode == 2 and "--grid: unknown knob 'speed'" in r.stderr
 
 
 def test_tune_mujoco_batches_div_ddpg_settings_and_refuses_foreign_knobs(tmp_path):
@@ -59,7 +60,8 @@ def test_tune_mujoco_batches_div_ddpg_settings_and_refuses_foreign_knobs(tmp_pat
     assert r.returncode == 0, r.stderr
     method_dir = tmp_path / "tune" / "mujoco" / "SparseReacher" / "ddpg-div-dis"
     members = sorted(method_dir.glob("*/seed-*/result.json"))
-    assert [p.parent.parent.name for p in members] == ["delta=0.05,c=0.5", "delta=1,c=0.5"]
+    assert [p.parent.parent.name for p in members] == ["delta=0.05,clip_c=0.5",
+                                                       "delta=1,clip_c=0.5"]
     history = [(p.parent / "history.log").read_text() for p in members]
     pids = {line.split("pid=")[1].split()[0] for h in history for line in h.splitlines()}
     assert len(pids) == 1  # the two settings trained as one ensemble, in one process

@@ -39,7 +39,7 @@ def test_the_resolved_device_reaches_the_trainer(monkeypatch, tmp_path, section,
     sec = SECTIONS[section]
     seen = []
 
-    def make_trainer(cell, cfg, seeds, device, **options):
+    def make_trainer(cell, cfg, seeds, device, opts, members=None):
         seen.append(device)
         raise Reached
 
@@ -51,6 +51,41 @@ def test_the_resolved_device_reaches_the_trainer(monkeypatch, tmp_path, section,
     with pytest.raises(Reached):
         run_cell(sec, tmp_path, cell, method, [0], "smoke", device="auto")
     assert seen == [torch.device("cuda"), torch.device("cpu")]
+
+
+def test_tuning_trains_on_the_device_asked_for(monkeypatch, tmp_path):
+    """`divrepro tune mujoco --device` reaches the trainer (it used to be validated, then
+    dropped for the CPU)."""
+    from divrepro.sections.mujoco import SECTION
+    from divrepro.tuning import tune_cell
+
+    seen = []
+
+    def make_trainer(cell, cfg, seeds, device, opts, members=None):
+        seen.append((device, len(members)))
+        raise Reached
+
+    monkeypatch.setattr(SECTION, "make_trainer", make_trainer)
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: True)
+    with pytest.raises(Reached):
+        tune_cell(SECTION, tmp_path, "SparseReacher", "ddpg-div-dis", {"clip_c": [1.0, 2.0]},
+                  [1000], "smoke", device="cuda")
+    assert seen == [(torch.device("cuda"), 2)]
+
+
+def test_a_section_refuses_options_it_does_not_have(tmp_path):
+    """Typed options: a misspelt option is an error, and so are another section's options."""
+    from divrepro.sections.atari import AtariOptions
+    from divrepro.sections.base import run_cell
+    from divrepro.sections.gridworld import SECTION, GridworldOptions
+
+    with pytest.raises(TypeError, match="obsx"):
+        GridworldOptions(obsx="raw")  # type: ignore[call-arg]
+    with pytest.raises(TypeError, match="takes GridworldOptions, not AtariOptions"):
+        run_cell(SECTION, tmp_path, "sparse-6", "dqn", [0], "smoke",
+                 options=AtariOptions(precision="bf16"))
+    with pytest.raises(UserError, match="unknown --obs"):
+        GridworldOptions(obs="pixels")
 
 
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA GPU")

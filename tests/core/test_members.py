@@ -8,9 +8,10 @@ import pytest
 import torch
 
 from divrepro.algos.dqn import DQNConfig
-from divrepro.algos.dqn_collectors import VectorDQNTrainer
+from divrepro.algos.dqn_trainer import VectorDQNTrainer
 from divrepro.core.config import DiversityConfig
-from divrepro.core.members import MemberSchedules, check_members
+from divrepro.core.diversity_term import AlphaSchedule
+from divrepro.core.members import check_members
 from divrepro.envs.gridworld import VecGridworld
 from divrepro.sections.gridworld import encode_coordinates
 
@@ -45,7 +46,7 @@ def test_every_member_of_a_grid_equals_its_solo_run():
                                   solo.learner.online.parameters()):
             assert torch.equal(p_grid[k : k + 1], p_solo)
     # the settings really differed: fixed, floored and linear alphas; same seed, other runs
-    alpha = grid.learner.alpha
+    alpha = grid.learner.term.alpha
     assert alpha[2] == 0.5 and alpha[4] == 0.25
     assert alpha[3] == pytest.approx(2.0 * (1 - (grid.learner.updates + 199) / 1_500), abs=0.01)
     assert not pd.DataFrame(grid.rows[0]).drop(columns="wall_time").equals(
@@ -68,19 +69,20 @@ def test_noisy_members_with_their_own_sigma0_equal_their_solo_runs():
 
 
 def test_schedules_by_hand():
-    sch = MemberSchedules.of(MEMBERS)
+    sch = AlphaSchedule.of(MEMBERS)
     assert sch.rule.tolist() == ["distance", "distance", "fixed", "linear", "distance"]
     # epsilon: 1 -> 0.02 over 150 steps; member 2: 1 -> 0.2 over 750 steps
-    eps = sch.epsilon(75)
+    trainer = _trainer(MEMBERS, SEEDS)
+    eps = trainer.epsilon(75)
     assert eps[0] == pytest.approx(1.0 - 0.5 * 0.98) and eps[2] == pytest.approx(1.0 - 0.1 * 0.8)
-    assert sch.epsilon(10_000).tolist() == pytest.approx([0.02, 0.02, 0.2, 0.02, 0.02])
-    alpha = sch.next_alpha(np.array([1.0, 1.0, 0.5, 2.0, 2.0]), np.zeros(5), 750)
+    assert trainer.epsilon(10_000).tolist() == pytest.approx([0.02, 0.02, 0.2, 0.02, 0.02])
+    alpha = sch.next(np.array([1.0, 1.0, 0.5, 2.0, 2.0]), np.zeros(5), 750)
     # Eq. 8 up (D = 0 <= delta), Eq. 8 up, fixed, linear half-way, Eq. 8 up but capped at 2
     assert alpha.tolist() == pytest.approx([1.01, 1.01, 0.5, 1.0, 2.0])
     # delta = 0 for the last member: D = 0.1 > 0, so alpha falls (Eq. 8: 0.5 x 0.99), and from
     # just above the floor it would fall below 0.25 (0.252 x 0.99 = 0.2495): floored there
-    assert sch.next_alpha(np.full(5, 0.5), np.full(5, 0.1), 0)[4] == pytest.approx(0.495)
-    assert sch.next_alpha(np.full(5, 0.252), np.full(5, 0.1), 0)[4] == 0.25
+    assert sch.next(np.full(5, 0.5), np.full(5, 0.1), 0)[4] == pytest.approx(0.495)
+    assert sch.next(np.full(5, 0.252), np.full(5, 0.1), 0)[4] == 0.25
 
 
 def test_members_must_share_the_rest():

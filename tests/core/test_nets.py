@@ -93,7 +93,7 @@ def test_ensemble_update_equals_single_network_updates(method):
         for (name, p_e), p_s in zip(ensemble.online.named_parameters(),
                                     single.online.parameters()):
             assert torch.equal(p_e[k : k + 1], p_s), name
-        assert ensemble.alpha[k] == single.alpha[0]
+        assert ensemble.term.alpha[k] == single.term.alpha[0]
 
 
 @pytest.mark.parametrize("delta, factor", [(1e9, 1.01), (0.0, 0.99)])
@@ -103,8 +103,8 @@ def test_div_dqn_alpha_follows_eq8_exactly(delta, factor):
     learner = _learner(cfg, [0, 1])
     for step in range(5):
         learner.update(_batch(2, seed=step), step)
-        assert np.all(learner.last_distance > 0)
-        np.testing.assert_allclose(learner.alpha, factor ** (step + 1), rtol=1e-12)
+        assert np.all(learner.term.last_distance > 0)
+        np.testing.assert_allclose(learner.term.alpha, factor ** (step + 1), rtol=1e-12)
 
 
 def test_lean_adam_matches_torch_adam():
@@ -153,9 +153,10 @@ def test_frame_dqn_alpha_follows_eq8_inside_the_atari_learner():
     """The single-network path (Atari, CartPole here) applies Eq. 8 once per update."""
     from dataclasses import replace
 
-    from divrepro.algos.dqn_collectors import FrameDQNTrainer
+    from support import atari_dqn_config
+
+    from divrepro.algos.dqn_trainer import FrameDQNTrainer
     from divrepro.envs.atari import make_env
-    from divrepro.sections.atari import atari_dqn_config
 
     cfg = atari_dqn_config(method="div-dqn-dis", total_steps=300, learning_starts=100,
                            buffer_size=300, train_freq=4)
@@ -164,4 +165,4 @@ def test_frame_dqn_alpha_follows_eq8_inside_the_atari_learner():
     trainer.run()
     n = trainer.learner.updates
     assert n == 50  # steps 100, 104, ..., 296
-    np.testing.assert_allclose(trainer.learner.alpha, [1.01 ** n], rtol=1e-12)
+    np.testing.assert_allclose(trainer.learner.term.alpha, [1.01 ** n], rtol=1e-12)

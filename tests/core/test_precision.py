@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from divrepro.algos.dqn import DQNConfig
-from divrepro.algos.dqn_collectors import VectorDQNTrainer
+from divrepro.algos.dqn_trainer import VectorDQNTrainer
 from divrepro.core.precision import denormals_flushed, flush_denormals
 from divrepro.envs.gridworld import VecGridworld
 from divrepro.sections.gridworld import encode_coordinates
@@ -84,7 +84,7 @@ def test_a_gridworld_run_with_denormal_adam_moments_is_unchanged_by_the_flush(mo
         got = pd.DataFrame(flushed.rows[k]).drop(columns="wall_time")
         want = pd.DataFrame(plain.rows[k]).drop(columns="wall_time")
         pd.testing.assert_frame_equal(got, want)
-    np.testing.assert_array_equal(plain.learner.alpha, flushed.learner.alpha)
+    np.testing.assert_array_equal(plain.learner.term.alpha, flushed.learner.term.alpha)
 
 
 @pytest.mark.parametrize("native", [True, False])
@@ -94,7 +94,7 @@ def test_bf16_on_a_cpu_without_bf16_instructions_warns(native, monkeypatch, caps
     from divrepro.core import precision
 
     monkeypatch.setattr(precision, "cpu_has_native_bf16", lambda: native)
-    assert sweep.atari_options(None, None, "bf16") == {"precision": "bf16"}
+    assert sweep.atari_options(None, None, "bf16").precision == "bf16"
     assert ("no bf16 instructions" in capsys.readouterr().err) is not native
     sweep.atari_options(None, None, "fp32")
     sweep.atari_options(None, None, "bf16", device="cuda")  # bf16 pays on a GPU: no warning

@@ -5,6 +5,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from gymnasium.utils.env_checker import check_env
+from support import run_mujoco
 
 import divrepro.envs  # noqa: F401
 from divrepro.algos.ddpg import METHODS
@@ -113,10 +114,11 @@ def test_arm_task_state_round_trips(env_id):
 @pytest.mark.parametrize("task", list(mj.TASKS))
 def test_every_method_runs_every_task_at_the_smoke_budget(task, tmp_path):
     for method in METHODS:
-        out = mj.run_cell(tmp_path, task, method, [0], "smoke")
+        out = run_mujoco(tmp_path, task, method, [0], "smoke")
         assert out[0].status == "trained"
         rows = pd.read_csv(out[0].path / "progress.csv")
-        assert rows["step"].max() <= mj.mujoco_steps("smoke", task) and len(rows) >= 1
+        budget = mj.SECTION.resolve_steps("smoke", task, None)
+        assert rows["step"].max() <= budget and len(rows) >= 1
 
 
 def test_bench_mujoco_runs_and_prints_a_table():

@@ -8,12 +8,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from support import run_gridworld as run_cell
 
 from divrepro.report.build import build_report
 from divrepro.report.load import Run
 from divrepro.report.page import inline_markdown, markdown_html
 from divrepro.report.summary import summary_claims, verdict_of_interval
-from divrepro.sections.gridworld import run_cell
 
 
 def _cell(method: str, last10s: list[float], grad_share: float | None = None) -> list[Run]:

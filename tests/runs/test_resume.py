@@ -12,12 +12,13 @@ import numpy as np
 import pandas as pd
 import pytest
 import torch
+from support import run_gridworld as run_cell
 
 from divrepro.algos.dqn import DQNConfig
-from divrepro.algos.dqn_collectors import VectorDQNTrainer as DQNTrainer
+from divrepro.algos.dqn_trainer import VectorDQNTrainer as DQNTrainer
 from divrepro.envs.gridworld import VecGridworld
 from divrepro.runs import checkpoint
-from divrepro.sections.gridworld import encode_coordinates, run_cell
+from divrepro.sections.gridworld import encode_coordinates
 
 ENV = {**os.environ, "MPLBACKEND": "Agg"}
 
@@ -204,8 +205,11 @@ def test_ddpg_resume_is_bit_identical(method):
     for name in ("actor", "actor_target", "critic", "critic_target", "perturbed"):
         for x, y in zip(getattr(a, name).parameters(), getattr(b, name).parameters()):
             assert torch.equal(x, y), name
-    for name in ("alpha", "param_sigma", "last_distance"):
-        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    for x, y, name in ((a.term.alpha, b.term.alpha, "alpha"),
+                       (a.term.last_distance, b.term.last_distance, "last_distance"),
+                       (a.param_sigma, b.param_sigma, "param_sigma"),
+                       (a.param_distance, b.param_distance, "param_distance")):
+        np.testing.assert_array_equal(x, y, err_msg=name)
     np.testing.assert_array_equal(resumed.ou, whole.ou)  # the OU process's state
     for opt in ("actor_opt", "critic_opt"):  # Adam's moments and step counts
         for key, xs in getattr(a, opt).state_dict().items():

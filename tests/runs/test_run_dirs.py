@@ -2,11 +2,11 @@ import json
 
 import numpy as np
 import pytest
+from support import run_gridworld as run_cell
 
 from divrepro import runs
-from divrepro.core.diagnostics import DIAGNOSTIC_COLUMNS
 from divrepro.core.errors import UserError
-from divrepro.sections.gridworld import run_cell
+from divrepro.core.progress import DIAGNOSTIC_COLUMNS
 
 
 def test_run_contract_skip_and_refuse(tmp_path):

@@ -12,9 +12,9 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from support import run_gridworld as run_cell
 
 from divrepro.runs import read_learner_digest
-from divrepro.sections.gridworld import run_cell
 
 # Ray >= 2.61 requires token authentication for every cluster: a fresh token per test session,
 # shared by the head and the sweep's driver through the environment.

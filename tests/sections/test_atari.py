@@ -7,8 +7,9 @@ import numpy as np
 import pandas as pd
 import pytest
 import torch
+from support import atari_config, atari_dqn_config, run_atari
 
-from divrepro.algos import a2c, dqn_collectors
+from divrepro.algos import a2c, a2c_trainer, dqn_trainer
 from divrepro.algos.icm import ICM, forward_loss, icm_loss, intrinsic_reward, inverse_loss
 from divrepro.core.frame_replay import FrameReplay
 from divrepro.core.noisy import NoisyLinear, factorised_noise
@@ -139,7 +140,7 @@ def test_episode_tracker_sums_unclipped_returns_across_lives():
 
 @pytest.mark.parametrize("method", ar.METHODS)
 def test_every_method_runs_the_smoke_budget_on_freeway(method, tmp_path):
-    out = ar.run_cell(tmp_path, "Freeway", method, [0], "smoke", device="cpu")
+    out = run_atari(tmp_path, "Freeway", method, [0], "smoke", device="cpu")
     assert out[0].status == "trained"
     progress = pd.read_csv(out[0].path / "progress.csv")
     assert list(progress.columns[:2]) == ["step", "frames"]
@@ -150,7 +151,7 @@ def test_every_method_runs_the_smoke_budget_on_freeway(method, tmp_path):
 @pytest.mark.parametrize("precision", ["fp32", "bf16"])
 def test_a2c_learns_cartpole_through_the_atari_code_path(precision):
     cfg = a2c.A2CConfig(method="a2c", total_steps=60_000, num_envs=8, precision=precision)
-    trainer = a2c.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
+    trainer = a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
     trainer.run()
     returns = [r["return"] for r in trainer.rows[0]]
     assert np.mean(returns[-20:]) > 150, returns[-20:]  # random play: about 22
@@ -158,11 +159,12 @@ def test_a2c_learns_cartpole_through_the_atari_code_path(precision):
 
 def test_div_a2c_freezes_priors_keeps_the_latest_five():
     cfg = a2c.A2CConfig(method="div-a2c-pro", total_steps=8 * 5 * 30, num_envs=8, prior_every=5)
-    trainer = a2c.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
+    trainer = a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
     trainer.run()
-    assert len(trainer.priors) == 5  # 30 updates, one prior every 5, the 5 most recent kept
-    assert not any(p.requires_grad for prior, _ in trainer.priors for p in prior.parameters())
-    assert math.isfinite(trainer.last_distance)
+    priors = trainer.learner.priors.priors
+    assert len(priors) == 5  # 30 updates, one prior every 5, the 5 most recent kept
+    assert not any(p.requires_grad for prior, _ in priors for p in prior.parameters())
+    assert math.isfinite(trainer.learner.term.last_distance[0])
 
 
 @pytest.mark.parametrize(("method", "weights"), [
@@ -177,26 +179,28 @@ def test_div_a2c_weights_priors_by_eq9_and_moves_alpha_by_eq8(monkeypatch, metho
 
     cfg = a2c.A2CConfig(method=method, total_steps=10**6, num_envs=4, prior_every=10**6)
     cfg = replace(cfg, div=replace(cfg.div, delta=delta))
-    trainer = a2c.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
+    trainer = a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
     for perf in (0.0, 5.0, 10.0):
-        trainer._freeze_prior()
-        trainer.priors[-1] = (trainer.priors[-1][0], perf)
+        trainer.learner.priors.freeze(trainer.learner.model)
+        trainer.learner.priors.priors[-1] = (trainer.learner.priors.priors[-1][0], perf)
     seen = []
-    real = a2c.eq7_diversity
+    term = trainer.learner.term
+    real = term.loss
 
-    def spy(logits, prior_logits, prior_alpha, clip_c, target):
-        seen.append(np.asarray(prior_alpha).tolist())
-        return real(logits, prior_logits, prior_alpha, clip_c, target)
+    def spy(base_loss, distance, output, step, update, weights=None):
+        seen.append(weights.flatten().tolist())  # (1, n, 1): one weight per prior
+        return real(base_loss, distance, output, step, update, weights)
 
-    monkeypatch.setattr(a2c, "eq7_diversity", spy)
+    monkeypatch.setattr(term, "loss", spy)
     for _ in range(3):
-        trainer.update(trainer.rollout())
+        trainer.learner.update(trainer.rollout(), trainer.step)
     assert seen == [weights] * 3
-    assert trainer.alpha == pytest.approx(cfg.div.alpha_init * factor ** 3, rel=1e-12)
+    alpha = trainer.learner.term.alpha[0]
+    assert alpha == pytest.approx(cfg.div.alpha_init * factor ** 3, rel=1e-12)
     # the diagnostics saw the three updates (windows close at each logged episode); the
     # gradient share is sampled on the first (GRAD_EVERY), where the priors are copies of pi,
     # so the KL's gradient is (about) 0
-    windows = [r for r in trainer.rows[0] if r["updates"]] + [trainer.window.pop(0)]
+    windows = [r for r in trainer.rows[0] if r["updates"]] + [trainer.learner.term.window.pop(0)]
     assert sum(w["updates"] for w in windows) == 3
     assert all(w["distance_mean"] > -1e-6 for w in windows if w["updates"])
     shares = [w["grad_share"] for w in windows if w["grad_share"] is not None]
@@ -207,48 +211,50 @@ def test_div_a2c_with_tied_priors_has_no_proactive_term_and_its_diagnostics_say_
     """Eq. 9's tie rule: every prior with the same P gives a proactive weight of 0, so the
     term has no gradient (share 0), as on a game where no prior has scored yet."""
     cfg = a2c.A2CConfig(method="div-a2c-pro", total_steps=10**6, num_envs=4, prior_every=10**6)
-    trainer = a2c.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
+    trainer = a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
     g = torch.Generator().manual_seed(0)
     for _ in range(2):
-        trainer._freeze_prior()  # both with P = 0: no episode has ended yet
+        # both with P = 0: no episode has ended yet
+        trainer.learner.priors.freeze(trainer.learner.model)
         with torch.no_grad():  # moved off pi, so the KL is not 0
-            for p in trainer.priors[-1][0].parameters():
+            for p in trainer.learner.priors.priors[-1][0].parameters():
                 p.add_(0.05 * torch.randn(p.shape, generator=g))
-    assert [perf for _, perf in trainer.priors] == [0.0, 0.0]
-    trainer.update(trainer.rollout())
-    w = trainer.window.pop(0)
+    assert [perf for _, perf in trainer.learner.priors.priors] == [0.0, 0.0]
+    trainer.learner.update(trainer.rollout(), trainer.step)
+    w = trainer.learner.term.window.pop(0)
     assert w["updates"] == 1 and w["grad_share"] == 0.0 and w["distance_mean"] > 1e-4
 
 
 @pytest.mark.parametrize("precision", ["fp32", "bf16"])
 def test_dqn_learns_cartpole_through_the_atari_code_path(precision):
-    cfg = ar.atari_dqn_config(method="dqn", total_steps=20_000, learning_starts=1_000, lr=1e-3,
+    cfg = atari_dqn_config(method="dqn", total_steps=20_000, learning_starts=1_000, lr=1e-3,
                              train_freq=1, target_update=500, buffer_size=20_000, eps_final=0.02,
                              precision=precision)
-    trainer = dqn_collectors.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
+    trainer = dqn_trainer.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
     trainer.run()
     returns = [r["return"] for r in trainer.rows[0]]
     assert np.mean(returns[-20:]) > 120, returns[-20:]  # random play: about 22
 
 
 def test_div_a2c_smoke_config_uses_priors_on_atari():
-    cfg = ar.atari_config("div-a2c-pro", "smoke")
-    assert cfg.prior_every == 1 and ar.atari_config("div-a2c-pro", "paper").prior_every == 100
-    trainer = a2c.A2CTrainer(cfg, lambda n: make_env("Freeway", n, 0), 0)
+    cfg = atari_config("div-a2c-pro", "smoke")
+    assert cfg.prior_every == 1 and atari_config("div-a2c-pro", "paper").prior_every == 100
+    trainer = a2c_trainer.A2CTrainer(cfg, lambda n: make_env("Freeway", n, 0), 0)
     trainer.run()
-    assert len(trainer.priors) == cfg.n_priors and math.isfinite(trainer.last_distance)
+    assert len(trainer.learner.priors) == cfg.n_priors
+    assert math.isfinite(trainer.learner.term.last_distance[0])
     trainer.close()
 
 
-def _frame_dqn(seed: int) -> dqn_collectors.FrameDQNTrainer:
-    cfg = ar.atari_dqn_config(method="noisy-dqn", total_steps=400, learning_starts=100,
+def _frame_dqn(seed: int) -> dqn_trainer.FrameDQNTrainer:
+    cfg = atari_dqn_config(method="noisy-dqn", total_steps=400, learning_starts=100,
                              train_freq=4, buffer_size=400)
-    return dqn_collectors.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), seed)
+    return dqn_trainer.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), seed)
 
 
-def _noisy_a2c(seed: int) -> a2c.A2CTrainer:
+def _noisy_a2c(seed: int) -> a2c_trainer.A2CTrainer:
     cfg = a2c.A2CConfig(method="noisy-a2c", total_steps=8 * 5 * 10, num_envs=8)
-    return a2c.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), seed)
+    return a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), seed)
 
 
 @pytest.mark.parametrize("make", [_frame_dqn, _noisy_a2c])
@@ -273,9 +279,9 @@ def test_frame_trainers_draw_only_from_their_named_streams(make):
 def test_bf16_trains_float32_weights_and_is_recorded():
     """Autocast changes the passes, not the parameters: after bf16 updates every weight, its
     gradient and Adam's moments are float32; the precision is a field of config.json."""
-    cfg = ar.atari_dqn_config(method="dqn", total_steps=300, learning_starts=100, train_freq=1,
+    cfg = atari_dqn_config(method="dqn", total_steps=300, learning_starts=100, train_freq=1,
                              buffer_size=300, precision="bf16")
-    trainer = dqn_collectors.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
+    trainer = dqn_trainer.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
     before = [p.detach().clone() for p in trainer.learner.online.parameters()]
     trainer.run()
     params = list(trainer.learner.online.parameters())
@@ -283,6 +289,7 @@ def test_bf16_trains_float32_weights_and_is_recorded():
     assert all(m.dtype == torch.float32 for m in trainer.learner.optimizer.exp_avgs)
     assert any(not torch.equal(a, b) for a, b in zip(before, params))
     assert cfg.to_dict()["precision"] == "bf16"
-    assert ar.SECTION.config("Freeway", "a2c", 1000, precision="bf16").precision == "bf16"
+    bf16 = ar.AtariOptions(precision="bf16")
+    assert ar.SECTION.config("Freeway", "a2c", 1000, bf16).precision == "bf16"
     with pytest.raises(ValueError, match="precision"):
-        ar.atari_dqn_config(method="dqn", precision="fp16")
+        atari_dqn_config(method="dqn", precision="fp16")

@@ -1,9 +1,9 @@
 
 import pandas as pd
 import pytest
+from support import run_gridworld as run_cell
 
 from divrepro.runs import read_learner_digest
-from divrepro.sections.gridworld import run_cell
 
 
 def _progress(path):

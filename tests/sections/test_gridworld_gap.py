@@ -14,10 +14,11 @@ from divrepro.sections import gridworld_gap as gap
 
 
 def test_variant_options_are_what_the_variant_names():
-    assert gap.variant_options("table1") == {"study": {"name": "baseline-gap",
-                                                       "variant": "table1"}}
+    from divrepro.sections.gridworld import GridworldOptions
+
+    assert gap.variant_options("table1") == GridworldOptions(study=("baseline-gap", "table1"))
     opts = gap.variant_options("raw-baselines-2018")
-    assert opts["obs"] == "raw" and opts["gamma"] == 1.0 and opts["timeout_terminal"] is True
+    assert opts.obs == "raw" and opts.gamma == 1.0 and opts.timeout_terminal is True
     with pytest.raises(KeyError, match="unknown variant"):
         gap.variant_options("nope")
 
@@ -49,8 +50,9 @@ def test_gap_runs_record_their_variant_and_stay_out_of_section_tables(tmp_path):
     written = write_gap(tmp_path, tmp_path / "out")
     assert "| goal-37-37 |" in written[1].read_text()
     # the report, given the study's runs beside a section's, writes the same table too
+    from support import run_gridworld as run_cell
+
     from divrepro.report.build import build_report
-    from divrepro.sections.gridworld import run_cell
 
     section = tmp_path.with_name(tmp_path.name + "-section")  # beside, not inside, the study
     run_cell(section, "sparse", 6, "dqn", [0], "smoke", steps=300)

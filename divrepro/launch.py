@@ -33,7 +33,7 @@ class Task:
     runs_dir: str
     checkpoint_every: int
     device: str = "cpu"
-    options: tuple[tuple[str, Any], ...] = ()  # the section's own knobs (obs, replay_size)
+    options: Any = None  # the section's options (sections/<section>.py), None: its defaults
 
     @property
     def name(self) -> str:
@@ -48,11 +48,10 @@ class Task:
 
 def section_tasks(section: str, cells: list[tuple[str, str]], seeds: list[int], budget: str,
                   steps: int | None, runs_dir: Path, checkpoint_every: int,
-                  device: str = "cpu", options: dict[str, Any] | None = None) -> list[Task]:
+                  device: str = "cpu", options: Any = None) -> list[Task]:
     """One task per (cell, method) of a section, all seeds of a cell in it."""
-    opts = tuple(sorted((options or {}).items()))
     return [Task(section, c, m, tuple(seeds), budget, steps, str(runs_dir), checkpoint_every,
-                 device, opts) for c, m in cells]
+                 device, options) for c, m in cells]
 
 
 def run_task(task: Task, wait_for_lock: bool, progress: Any = None) -> dict[str, Any]:
@@ -67,9 +66,9 @@ def run_task(task: Task, wait_for_lock: bool, progress: Any = None) -> dict[str,
 
     outcomes = run_cell(SECTIONS[task.section], Path(task.runs_dir), task.cell, task.method,
                         list(task.seeds), task.budget, task.steps, on_steps=on_steps,
-                        checkpoint_every=task.checkpoint_every, wait_for_lock=wait_for_lock,
-                        log=lambda msg: None, device=task.device, **dict(task.options))
-    return {"task": asdict(task),
+                        options=task.options, checkpoint_every=task.checkpoint_every,
+                        wait_for_lock=wait_for_lock, log=lambda msg: None, device=task.device)
+    return {"task": {**asdict(task), "options": task.options},
             "outcomes": [(o.seed, o.status, o.last10) for o in outcomes]}
 
 

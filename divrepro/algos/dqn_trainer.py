@@ -1,4 +1,4 @@
-"""The DQN training loop, and the two ways it collects experience.
+"""The DQN trainer: the training loop every variant shares, and the two ways it collects.
 
 :class:`DQNTrainer` is the loop every DQN variant shares: act, store, learn every
 ``train_freq`` steps after ``learning_starts``, copy the target every ``target_update``. Its two
@@ -24,14 +24,14 @@ from divrepro.algos.cnn import QNetwork
 from divrepro.algos.dqn import DQNConfig, DQNLearner, SingleNet
 from divrepro.algos.icm import ICM
 from divrepro.core import rng
-from divrepro.core.diagnostics import with_diagnostics
 from divrepro.core.frame_replay import FrameReplay
 from divrepro.core.nets import EnsembleMLP, seed_generators
 from divrepro.core.noisy import reset_noise
+from divrepro.core.progress import PROGRESS_COLUMNS, with_diagnostics
 from divrepro.core.replay import EnsembleReplay
 from divrepro.core.trainer import Trainer
+from divrepro.diversity import linear_schedule
 from divrepro.envs.atari import FRAME_SKIP, EpisodeTracker, as_batch, obs_shape
-from divrepro.runs import PROGRESS_COLUMNS
 
 # progress.csv of a DQN run: the common columns, then the diversity diagnostics
 DQN_COLUMNS = with_diagnostics(PROGRESS_COLUMNS)
@@ -56,18 +56,23 @@ class VecEnv(Protocol):
 class DQNTrainer(Trainer):
     """The shared loop; a collector implements :meth:`collect` and :meth:`sample`."""
 
+    columns = DQN_COLUMNS
+
     def __init__(self, cfg: DQNConfig, seeds: list[int], learner: DQNLearner) -> None:
         super().__init__(seeds, cfg.total_steps)
         self.cfg, self.learner = cfg, learner
         self.episodes = np.zeros(len(seeds), dtype=np.int64)
-
-    columns = DQN_COLUMNS
+        members = learner.members  # each member's own schedule (core/members.py)
+        self.eps_start = np.array([m.eps_start for m in members], dtype=np.float64)
+        self.eps_final = np.array([m.eps_final for m in members], dtype=np.float64)
+        self.eps_steps = np.array([int(m.exploration_fraction * m.total_steps)
+                                   for m in members], dtype=np.int64)
 
     def epsilon(self, step: int) -> np.ndarray:
-        """Each member's epsilon at ``step`` (E,): 0 for Noisy-DQN."""
+        """Each member's epsilon at ``step``, decayed linearly (E,): 0 for Noisy-DQN."""
         if self.cfg.noisy:
             return np.zeros(len(self.seeds))
-        return self.learner.schedules.epsilon(step)
+        return np.asarray(linear_schedule(step, self.eps_start, self.eps_final, self.eps_steps))
 
     def collect(self, step: int) -> None:
         """Act once in every seed's env, store the transitions, log finished episodes."""
@@ -90,16 +95,12 @@ class DQNTrainer(Trainer):
 
     def log_episode(self, k: int, step: int, ret: float, length: int, success: int | None,
                     epsilon: float, **extra: Any) -> None:
-        cfg, learner = self.cfg, self.learner
         self.episodes[k] += 1
-        window = learner.window.pop(k) if cfg.diversity else {}
         self.rows[k].append({
             "step": step + 1, **extra, "episode": int(self.episodes[k]), "return": ret,
             "length": length, "success": success,
-            "epsilon": None if cfg.noisy else round(epsilon, 6),
-            "alpha": float(learner.alpha[k]) if cfg.diversity else None,
-            "distance": float(learner.last_distance[k]) if cfg.diversity else None,
-            **window, "wall_time": round(self.wall(), 3)})
+            "epsilon": None if self.cfg.noisy else round(epsilon, 6),
+            **self.learner.term.log_columns(k), "wall_time": round(self.wall(), 3)})
 
     def shared_state(self) -> dict[str, Any]:
         return {"adam_steps": [t.clone() for t in self.learner.optimizer.steps]}
@@ -244,7 +245,7 @@ class FrameDQNTrainer(DQNTrainer):
         self.replay.add_state(self.obs[0], self.first)
         eps = float(self.epsilon(step)[0])
         explore = self.eps_rng.random() < eps
-        if explore and cfg.diversity is None:
+        if explore and not self.learner.term.active:
             q = self.no_prior  # only Div-DQN reads Q' back: no forward pass on random steps
         else:
             q = self.learner.q_values(self.obs)[0]

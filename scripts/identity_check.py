@@ -1,0 +1,99 @@
+"""The refactoring guard: train a fixed set of seeded runs and print one digest per run.
+
+Run it on two versions of the code on the same CPU (results are bit-identical only on the same
+numerics: README, "Reproducibility"); any line that differs is a change of behaviour.
+
+    python scripts/identity_check.py OUT            # trains into OUT/, writes OUT/digests.json
+    python scripts/identity_check.py OUT --compare OTHER/digests.json
+
+Each digest is the sha256 of a run's progress.csv without its wall_time column, and the
+run's learner_sha256 (runs/checkpoint.tensor_digest: networks and optimiser moments).
+Checked: the sparse 50x50 Div-DQN cell (seeds 0-4 as one ensemble, paper budget) and seed 3
+alone; DQN and Div-DQN (Linear) at 20K steps; SparseReacher Div-DDPG (Dis and Linear) at 5K
+steps; Freeway Div-A2C (Rea) at 35K agent steps (16 episodes end), Div-A2C (Pro) at the smoke
+budget; Freeway Div-DQN (Dis) at 3K steps (one episode). About 12 minutes on one core.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import gzip
+import hashlib
+import io
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+RUNS: dict[str, list[str]] = {
+    "div-dqn-cell": ["gridworld", "--size", "50", "--reward", "sparse", "--method", "div-dqn",
+                     "--seeds", "5"],
+    "div-dqn-seed3": ["gridworld", "--size", "50", "--reward", "sparse", "--method", "div-dqn",
+                      "--seed", "3"],
+    "dqn-short": ["gridworld", "--size", "50", "--reward", "sparse", "--method", "dqn",
+                  "--method", "noisy-dqn", "--seeds", "2", "--steps", "20000"],
+    "div-dqn-linear": ["gridworld", "--size", "50", "--reward", "deceptive", "--method",
+                       "div-dqn-linear", "--seeds", "2", "--steps", "20000"],
+    "ddpg": ["mujoco", "--task", "SparseReacher", "--method", "ddpg-div-dis", "--method",
+             "ddpg-div-linear", "--seed", "0", "--steps", "5000", "--device", "cpu"],
+    "a2c-rea": ["atari", "--game", "Freeway", "--method", "div-a2c-rea", "--seed", "0",
+                "--steps", "35000", "--device", "cpu"],
+    "a2c-pro": ["atari", "--game", "Freeway", "--method", "div-a2c-pro", "--seed", "0",
+                "--budget", "smoke", "--device", "cpu"],
+    "dqn-freeway": ["atari", "--game", "Freeway", "--method", "div-dqn-dis", "--seed", "0",
+                    "--steps", "3000", "--device", "cpu"],
+}
+
+
+def progress_digest(path: Path) -> str:
+    """sha256 of progress.csv (or .csv.gz) with the wall_time column dropped."""
+    gz = path / "progress.csv.gz"
+    text = (gzip.decompress(gz.read_bytes()).decode() if gz.exists()
+            else (path / "progress.csv").read_text())
+    rows = list(csv.reader(io.StringIO(text)))
+    keep = [i for i, name in enumerate(rows[0]) if name != "wall_time"]
+    body = "\n".join(",".join(r[i] for i in keep) for r in rows)
+    return hashlib.sha256(body.encode()).hexdigest()
+
+
+def digests(root: Path) -> dict[str, dict[str, str | None]]:
+    out = {}
+    for result in sorted(root.rglob("result.json")):
+        run = result.parent
+        out[str(run.relative_to(root))] = {
+            "progress": progress_digest(run),
+            "learner_sha256": json.loads(result.read_text()).get("learner_sha256")}
+    return out
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("out", type=Path)
+    p.add_argument("--compare", type=Path, help="digests.json of the other version")
+    p.add_argument("--only", action="append", help="run only these entries of RUNS")
+    args = p.parse_args()
+    env = {**os.environ, "PYTHONHASHSEED": "0"}
+    for name, argv in RUNS.items():
+        if args.only and name not in args.only:
+            continue
+        cmd = [sys.executable, "-m", "divrepro.cli.app", *argv, "--runs-dir",
+               str(args.out / name)]
+        print("+", " ".join(cmd[1:]), flush=True)
+        subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL)
+    found = digests(args.out)
+    (args.out / "digests.json").write_text(json.dumps(found, indent=1) + "\n")
+    for run, d in found.items():
+        print(f"{run}: progress {d['progress'][:16]} learner {str(d['learner_sha256'])[:16]}")
+    if args.compare:
+        other = json.loads(args.compare.read_text())
+        differ = [r for r in sorted(set(found) | set(other)) if found.get(r) != other.get(r)]
+        print(f"{len(found) - len(differ)} of {len(found)} runs identical to {args.compare}")
+        for r in differ:
+            print(f"DIFFERS: {r}: {found.get(r)} vs {other.get(r)}")
+        sys.exit(1 if differ else 0)
+
+
+if __name__ == "__main__":
+    main()
