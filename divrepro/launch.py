@@ -11,11 +11,12 @@ on a cluster, put it on a shared filesystem (NFS, Lustre, a mounted bucket with 
 
 from __future__ import annotations
 
+import dataclasses
 import multiprocessing as mp
 import queue as queue_mod
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -68,7 +69,8 @@ def run_task(task: Task, wait_for_lock: bool, progress: Any = None) -> dict[str,
                         list(task.seeds), task.budget, task.steps, on_steps=on_steps,
                         options=task.options, checkpoint_every=task.checkpoint_every,
                         wait_for_lock=wait_for_lock, log=lambda msg: None, device=task.device)
-    return {"task": {**asdict(task), "options": task.options},
+    fields = {f.name: getattr(task, f.name) for f in dataclasses.fields(task)}
+    return {"task": fields,
             "outcomes": [(o.seed, o.status, o.last10) for o in outcomes]}
 
 
@@ -119,11 +121,16 @@ def run_ray(
         import ray
     except ImportError as err:
         raise UserError("the ray launcher needs ray: pip install 'ray>=2.9'") from err
+    from divrepro.core.numerics import child_env
+
+    # the workers get this process's numerics switches (--numerics), set before torch loads
+    runtime_env = {"env_vars": child_env()}
     if address:
-        ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+        ray.init(address=address, ignore_reinit_error=True, log_to_driver=False,
+                 runtime_env=runtime_env)
     else:
         ray.init(num_cpus=workers, include_dashboard=False, ignore_reinit_error=True,
-                 log_to_driver=False, _node_ip_address="127.0.0.1")
+                 log_to_driver=False, _node_ip_address="127.0.0.1", runtime_env=runtime_env)
     remote = ray.remote(num_cpus=cpus_per_task, num_gpus=gpus_per_task, max_retries=5)(
         run_task)
     results: list[dict[str, Any]] = []

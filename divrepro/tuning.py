@@ -20,7 +20,7 @@ from divrepro.core.errors import UserError
 from divrepro.core.knobs import Point, apply_point, grid_points, setting_name
 from divrepro.core.members import ensemble_key
 from divrepro.runs import locks
-from divrepro.sections.base import Section, train_group
+from divrepro.sections.base import Opts, Section, train_group
 
 TUNING_SEED_START = 1000
 
@@ -32,8 +32,8 @@ def member_dir(runs_dir: Path, section: str, cell: str, method: str, point: Poin
 
 
 def tune_cell(
-    section: Section, runs_dir: Path, cell: str, method: str, grid: dict[str, list[Any]],
-    seeds: list[int], budget: str, steps: int | None = None, *, options: Any = None,
+    section: Section[Opts], runs_dir: Path, cell: str, method: str, grid: dict[str, list[Any]],
+    seeds: list[int], budget: str, steps: int | None = None, *, options: Opts | None = None,
     device: str = "cpu", checkpoint_every: int | None = None,
     on_steps: Callable[[int], None] | None = None, log: Callable[[str], None] = lambda m: None,
 ) -> list[tuple[Point, int, Path]]:
@@ -63,6 +63,7 @@ def tune_cell(
     every = checkpoint_every or section.checkpoint_every
     for group in groups.values():
         group_paths = [paths[m] for m in group]
+        section.check_memory(cell, cfgs[group[0][0]], len(group))
         with locks.locked(group_paths, wait=True):
             train_group(section, cell, cfgs[group[0][0]], [s for _, s in group], group_paths,
                         [specs[m] for m in group], dev, opts,

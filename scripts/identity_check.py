@@ -17,15 +17,13 @@ budget; Freeway Div-DQN (Dis) at 3K steps (one episode). About 12 minutes on one
 from __future__ import annotations
 
 import argparse
-import csv
-import gzip
-import hashlib
-import io
 import json
 import os
 import subprocess
 import sys
 from pathlib import Path
+
+from divrepro.verify import progress_digest
 
 RUNS: dict[str, list[str]] = {
     "div-dqn-cell": ["gridworld", "--size", "50", "--reward", "sparse", "--method", "div-dqn",
@@ -45,17 +43,6 @@ RUNS: dict[str, list[str]] = {
     "dqn-freeway": ["atari", "--game", "Freeway", "--method", "div-dqn-dis", "--seed", "0",
                     "--steps", "3000", "--device", "cpu"],
 }
-
-
-def progress_digest(path: Path) -> str:
-    """sha256 of progress.csv (or .csv.gz) with the wall_time column dropped."""
-    gz = path / "progress.csv.gz"
-    text = (gzip.decompress(gz.read_bytes()).decode() if gz.exists()
-            else (path / "progress.csv").read_text())
-    rows = list(csv.reader(io.StringIO(text)))
-    keep = [i for i, name in enumerate(rows[0]) if name != "wall_time"]
-    body = "\n".join(",".join(r[i] for i in keep) for r in rows)
-    return hashlib.sha256(body.encode()).hexdigest()
 
 
 def digests(root: Path) -> dict[str, dict[str, str | None]]:

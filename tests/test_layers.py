@@ -19,7 +19,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("divrepro.algos",),
     ("divrepro.runs", "divrepro.activity"),
     ("divrepro.sections",),
-    ("divrepro.tuning", "divrepro.launch"),
+    ("divrepro.tuning", "divrepro.launch", "divrepro.verify"),
     ("divrepro.report", "divrepro.bench"),
     ("divrepro.cli",),
 ]

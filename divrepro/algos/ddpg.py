@@ -17,7 +17,7 @@ import numpy as np
 import torch
 
 from divrepro.core import rng
-from divrepro.core.config import DiversityConfig, MethodConfig
+from divrepro.core.config import DiversityConfig, MethodConfig, check_ranges
 from divrepro.core.diversity_term import DiversityTerm
 from divrepro.core.members import member_configs
 from divrepro.core.nets import EnsembleMLP, seed_generators
@@ -52,6 +52,14 @@ class DDPGConfig(MethodConfig):
     param_adapt_every: int = 50
     div: DiversityConfig = field(
         default_factory=lambda: DiversityConfig(alpha_max=100.0, delta=0.04, clip_c=0.5))
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_ranges(self, positive=("actor_lr", "critic_lr", "batch_size", "buffer_size",
+                                     "param_delta", "param_sigma_init", "param_adapt_every",
+                                     "ou_dt"),
+                     non_negative=("learning_starts", "ou_sigma", "ou_theta"),
+                     unit=("gamma", "tau"))
 
 
 def ou_step(x: np.ndarray, theta: float, sigma: float | np.ndarray, dt: float,

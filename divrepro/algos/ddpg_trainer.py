@@ -170,9 +170,9 @@ class DDPGTrainer(Trainer):
         for e, st in zip(self.envs, ps["envs"]):
             load_env_state(e, st)
         self.obs, self.ou = np.array(ps["obs"]), np.array(ps["ou"])
-        # ep_ret / ep_len: the names of checkpoints written before 0.1.0's renovation
-        self.ep_return = np.array(ps.get("ep_return", ps.get("ep_ret")))
-        self.ep_length = np.array(ps.get("ep_length", ps.get("ep_len")))
+        # ep_ret / ep_len: their names in checkpoints written before 2026-12-18
+        self.ep_return = np.array(ps["ep_return"] if "ep_return" in ps else ps["ep_ret"])
+        self.ep_length = np.array(ps["ep_length"] if "ep_length" in ps else ps["ep_len"])
         self.ep_hits, self.episodes = np.array(ps["ep_hits"]), np.array(ps["episodes"])
         # a checkpoint from before the posture columns has no count: the episode under way
         # logs no share (-1) rather than one counted over part of its steps

@@ -28,7 +28,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from divrepro.algos.icm import ICM
-from divrepro.core.config import DiversityConfig, MethodConfig
+from divrepro.core.config import DiversityConfig, MethodConfig, check_ranges
 from divrepro.core.diversity_term import DiversityTerm
 from divrepro.core.members import member_configs
 from divrepro.core.optim import SIMD_BLOCK, LeanAdam
@@ -77,6 +77,10 @@ class DQNConfig(MethodConfig):
     def __post_init__(self) -> None:
         super().__post_init__()
         check_precision(self.precision)
+        check_ranges(self, positive=("lr", "adam_eps", "buffer_size", "batch_size", "train_freq",
+                                     "target_update", "noisy_sigma0", "max_grad_norm"),
+                     non_negative=("learning_starts", "exploration_fraction"),
+                     unit=("gamma", "eps_start", "eps_final"))
         if self.loss not in LOSSES:
             raise ValueError(f"unknown loss {self.loss!r}; choose from {', '.join(LOSSES)}")
 
@@ -146,7 +150,8 @@ class DQNLearner:
     ``make_net()`` builds one network mapping (E, B, *obs) to (E, B, A); it is called twice
     (online, then target) so each seed's initial weights come from its own stream.
     ``members`` (one config per member, default ``cfg`` for all) may differ in the fields of
-    core/members.py: alpha rule, alpha_0, bounds, delta, c and the epsilon schedule.
+    core/members.py: alpha rule, alpha_0, bounds, delta and c (the term's, per member) and the
+    epsilon schedule (read by the trainer, dqn_trainer.py).
     """
 
     def __init__(self, cfg: DQNConfig, n: int, make_net: Callable[[], nn.Module], ensemble: bool,

@@ -29,6 +29,7 @@ from divrepro.cli.options import (
     GRID_CELLS,
     MUJOCO_METHODS,
     MUJOCO_TASKS,
+    directory,
     named_cells,
     run_options,
 )
@@ -40,6 +41,7 @@ from divrepro.cli.sweep import (
     sweep_app,
 )
 from divrepro.cli.tune import tune_app
+from divrepro.cli.verify import verify
 from divrepro.core.errors import Interrupted, UserError
 from divrepro.runs import SeedOutcome
 
@@ -54,6 +56,7 @@ app.add_typer(bench_app, name="bench")
 app.add_typer(sweep_app, name="sweep")
 app.add_typer(tune_app, name="tune")
 app.command()(gap)
+app.command()(verify)
 
 
 def version_callback(value: bool) -> None:
@@ -68,8 +71,17 @@ def root(
         bool, typer.Option("--version", callback=version_callback, is_eager=True,
                            help="Show the version and exit.")
     ] = False,
+    numerics: Annotated[str, typer.Option(
+        envvar="DIVREPRO_NUMERICS",
+        help="native (each library's fastest path on this CPU) or portable (MKL, oneDNN and "
+             "ATen capped at AVX2, so runs give the same bits on any x86-64 CPU with AVX2; "
+             "REPRODUCE.md, 'Reproducible on any CPU'). Before the command: divrepro "
+             "--numerics portable gridworld ...")] = "native",
 ) -> None:
     """Reproduce Hong et al. (NeurIPS 2018), Diversity-Driven Exploration for Deep RL."""
+    from divrepro.core.numerics import apply_mode
+
+    apply_mode(numerics)  # before any command loads torch
 
 
 @app.command()
@@ -87,7 +99,7 @@ def gridworld(
     from divrepro.sections.gridworld import SECTION, parse_cell
 
     check_checkpoint_every(run.checkpoint_every)
-    names, methods, seed_list, opts = gridworld_selection(cells, run)
+    names, methods, seed_list, opts = gridworld_selection(cells, run, batch)
 
     def train(c: str, m: str, on_steps: Callable[[int], None],
               log: Callable[[str], None]) -> list[SeedOutcome]:
@@ -165,9 +177,10 @@ def train_named(section_name: str, flag: str, cells: SimpleNamespace, run: Simpl
 @app.command()
 def report(
     runs_dir: Annotated[list[Path] | None, typer.Option(
-        help="Runs directory to read; repeatable (the runs of all are combined). "
+        parser=directory, help="Runs directory to read; repeatable (the runs of all are combined). "
              "[default: runs]")] = None,
-    out: Annotated[Path, typer.Option(help="Report directory to write.")] = Path("report"),
+    out: Annotated[Path, typer.Option(help="Report directory to write.",
+                                      parser=directory)] = Path("report"),
     pages: Annotated[bool, typer.Option(
         help="Also write index.html and README.md (--no-pages: only tables/ and figures/).")
     ] = True,
@@ -182,8 +195,10 @@ def report(
 
 @app.command()
 def export(
-    runs_dir: Annotated[Path, typer.Option(help="Runs directory to read.")] = Path("runs"),
-    out: Annotated[Path, typer.Option(help="Where the compact copy goes.")] = Path("results"),
+    runs_dir: Annotated[Path, typer.Option(help="Runs directory to read.",
+                                           parser=directory)] = Path("runs"),
+    out: Annotated[Path, typer.Option(help="Where the compact copy goes.",
+                                      parser=directory)] = Path("results"),
 ) -> None:
     """Copy finished runs in compact form (gzipped CSV, compressed visits) for committing."""
     from divrepro.report.export import export_runs

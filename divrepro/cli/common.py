@@ -118,11 +118,16 @@ def resolve_seeds(seeds: int | None, seed: list[int] | None, default: int) -> li
     return list(range(n))
 
 
+CheckCells = Callable[[list[tuple[str, str]], Any], None]
+
+
 def gridworld_selection(
-    cells: SimpleNamespace, run: SimpleNamespace,
+    cells: SimpleNamespace, run: SimpleNamespace, batch: bool = True,
+    check: CheckCells | None = None,
 ) -> tuple[list[str], list[str], list[int], Any]:
     """Validate the gridworld filters (options.GRID_CELLS, options.run_options) and build its
-    options once; refuse conflicting run directories before any training.
+    options once; ``check(pairs, options)`` (a tuning grid's values) runs before any run
+    directory is made; refuse conflicting run directories before any training.
 
     Returns (cells, methods, seeds, GridworldOptions).
     """
@@ -134,14 +139,16 @@ def gridworld_selection(
     check_steps(run.steps)
     opts = GridworldOptions(obs=cells.obs)
     seed_list = resolve_seeds(run.seeds, run.seed, SECTION.default_seeds)
+    if check is not None:
+        check([(c, m) for c in names for m in methods], opts)
     SECTION.check_runs(run.runs_dir, [(c, m) for c in names for m in methods], seed_list,
-                       run.budget, run.steps, opts)
+                       run.budget, run.steps, opts, batch=batch)
     return names, methods, seed_list, opts
 
 
 def named_selection(
     section_name: str, flag: str, cells: SimpleNamespace, run: SimpleNamespace,
-    options: Any = None,
+    options: Any = None, check: CheckCells | None = None,
 ) -> tuple[list[tuple[str, str]], list[int]]:
     """Validate the filters of a section whose cells are names (MuJoCo tasks, Atari games):
     ``cells`` from options.named_cells, ``run`` from options.run_options, ``options`` the
@@ -158,5 +165,7 @@ def named_selection(
     seed_list = resolve_seeds(run.seeds, run.seed, section.default_seeds)
     resolve_device(cells.device)
     pairs = [(c, m) for c in names for m in methods]
+    if check is not None:
+        check(pairs, section.options(options))
     section.check_runs(run.runs_dir, pairs, seed_list, run.budget, run.steps, options)
     return pairs, seed_list

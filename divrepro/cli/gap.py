@@ -18,7 +18,7 @@ from divrepro.cli.common import (
     resolve_seeds,
     train_cells,
 )
-from divrepro.cli.options import run_options
+from divrepro.cli.options import directory, run_options
 from divrepro.runs import SeedOutcome
 
 
@@ -28,7 +28,7 @@ def gap(
     variant: Annotated[list[str] | None, typer.Option(
         help="Variant to run; repeatable. [default: all]")] = None,
     out: Annotated[Path, typer.Option(
-        help="Where tables/baseline_gap.{csv,md} go.")] = Path("."),
+        help="Where tables/baseline_gap.{csv,md} go.", parser=directory)] = Path("."),
 ) -> None:
     """What makes the gridworld's DQN strong or weak: single changes on sparse 50x50.
 

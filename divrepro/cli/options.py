@@ -17,6 +17,14 @@ from typing import Annotated, Any
 
 import typer
 
+
+def directory(value: str | Path) -> Path:
+    """A path option's parser: an empty string names no directory (Path("") would be ".")."""
+    if not str(value).strip():
+        raise typer.BadParameter("an empty path names no directory; give one (. for here)")
+    return Path(value)
+
+
 Device = Annotated[str, typer.Option(
     help="Where the networks run: auto (CUDA if torch sees a GPU), cpu or cuda.")]
 
@@ -57,7 +65,8 @@ def run_options(default_seeds: int, checkpoint_every: int, unit: str = "env",
         ("budget", Annotated[str, typer.Option(help="Named budget: smoke or paper.")], "paper"),
         ("steps", Annotated[int | None, typer.Option(
             help=f"{unit.capitalize()} steps per seed; overrides the budget's.")], None),
-        ("runs_dir", Annotated[Path, typer.Option(help=runs_help)], Path("runs")),
+        ("runs_dir", Annotated[Path, typer.Option(help=runs_help, parser=directory)],
+         Path("runs")),
         ("checkpoint_every", Annotated[int, typer.Option(
             help=f"Checkpoint every N {unit} steps; a rerun resumes from the last one.")],
          checkpoint_every),

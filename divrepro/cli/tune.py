@@ -58,7 +58,8 @@ def tune_gridworld(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = No
     from divrepro.sections.gridworld import SECTION
 
     knobs = parse_grid(grid or [])
-    names, methods, seeds, opts = gridworld_selection(cells, _tuning_selection(run))
+    names, methods, seeds, opts = gridworld_selection(cells, _tuning_selection(run),
+                                                      check=_grid_check(SECTION, knobs))
     _tune(SECTION, names, methods, seeds, run, knobs, opts, "cpu", "last-10 success")
 
 
@@ -74,11 +75,26 @@ def tune_mujoco(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = None)
     from divrepro.sections.mujoco import SECTION
 
     knobs = parse_grid(grid or [])
-    pairs, seeds = named_selection("mujoco", "--task", cells, _tuning_selection(run))
+    pairs, seeds = named_selection("mujoco", "--task", cells, _tuning_selection(run),
+                                   check=_grid_check(SECTION, knobs))
     names = list(dict.fromkeys(c for c, _ in pairs))
     methods = list(dict.fromkeys(m for _, m in pairs))
     _tune(SECTION, names, methods, seeds, run, knobs, SECTION.options(), cells.device,
           "last-10 success (last-10 return on a dense task)")
+
+
+def _grid_check(section: Any, knobs: dict[str, list[Any]]) -> Any:
+    """Apply every grid point to every cell's config, so that a value its config refuses is
+    one line before any run directory exists."""
+    from divrepro.core.knobs import apply_point, grid_points
+
+    def check(pairs: list[tuple[str, str]], opts: Any) -> None:
+        for cell, method in pairs:
+            base = section.config(cell, method, 1, opts)
+            for point in grid_points(knobs):
+                apply_point(base, point)
+
+    return check
 
 
 def _tune(section: Any, names: list[str], methods: list[str], seeds: list[int],

@@ -32,8 +32,24 @@ class DiversityConfig:
         if self.rule not in ("", *ALPHA_RULES):
             raise ValueError(f"unknown alpha rule {self.rule!r}; choose from "
                              f"{', '.join(ALPHA_RULES)}")
-        if self.clip_c <= 0 or not 0 < self.alpha_min <= self.alpha_max:
-            raise ValueError("need clip_c > 0 and 0 < alpha_min <= alpha_max")
+        check_ranges(self, positive=("clip_c", "alpha_min"),
+                     non_negative=("alpha_init", "decay_fraction"))
+        if self.alpha_min > self.alpha_max:
+            raise ValueError(f"need alpha_min <= alpha_max, got {self.alpha_min} > "
+                             f"{self.alpha_max}")
+
+
+def check_ranges(cfg: Any, positive: tuple[str, ...] = (), non_negative: tuple[str, ...] = (),
+                 unit: tuple[str, ...] = ()) -> None:
+    """ValueError naming the first field out of its range: ``positive`` (> 0),
+    ``non_negative`` (>= 0) or ``unit`` (in [0, 1]). NaN is in no range."""
+    for kind, names, ok in (("positive", positive, lambda v: v > 0),
+                            ("at least 0", non_negative, lambda v: v >= 0),
+                            ("in [0, 1]", unit, lambda v: 0 <= v <= 1)):
+        for name in names:
+            value = getattr(cfg, name)
+            if value is not None and not ok(value):
+                raise ValueError(f"{name} must be {kind}, got {value}")
 
 
 class MethodConfig:

@@ -1,11 +1,11 @@
 """Evidence that the diversity term ran: each member's statistics over one logged window.
 
 A window is the updates between two progress rows of a member (one episode). Per window the
-learner records, for every member, how many updates it made and their means of: D (the
-unclipped distance), alpha at its floor, alpha at its cap, the share of samples whose D was
-clipped (no gradient, Sec. 3.4), and the diversity term's share of the loss gradient at the
-network's output (sampled every ``grad_every``-th update). ``divrepro/activity.py`` turns these
-into the *active* verdict.
+diversity term (core/diversity_term.DiversityTerm) records, for every member, how many updates
+it made and their means of: D (the unclipped distance), alpha at its floor, alpha at its cap,
+the share of samples whose D was clipped (no gradient, Sec. 3.4), and the diversity term's
+share of the loss gradient at the network's output (sampled every ``grad_every``-th update).
+``divrepro/activity.py`` turns these into the *active* verdict.
 """
 
 from __future__ import annotations

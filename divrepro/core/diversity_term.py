@@ -31,7 +31,12 @@ import torch
 from torch import nn
 
 from divrepro.core.diagnostics import GRAD_EVERY, DiversityWindow, gradient_share
-from divrepro.diversity import clip_distance, performance_based_alpha, scheduled_alpha
+from divrepro.diversity import (
+    clip_distance,
+    diversity_loss,
+    performance_based_alpha,
+    scheduled_alpha,
+)
 
 
 @dataclass(frozen=True)
@@ -108,7 +113,8 @@ class DiversityTerm:
         alpha = torch.from_numpy(self.alpha.astype(np.float32)).to(self.device)
         clipped = clip_distance(distance, self.clip_c)
         weighted = clipped if weights is None else weights * clipped
-        term = alpha * weighted.flatten(1).mean(dim=-1)
+        weighted = weighted.flatten(1)
+        term = alpha * weighted.mean(dim=-1)
         share = None
         if update % self.grad_every == 0:
             share = gradient_share(base_loss, term, output).cpu().numpy()
@@ -119,7 +125,7 @@ class DiversityTerm:
                         self.alpha >= sch.alpha_max,
                         (d.abs() > self.clip_c).float().mean(-1).cpu().numpy(), share)
         self.alpha = sch.next(self.alpha, self.last_distance, step)
-        return base_loss - term
+        return diversity_loss(base_loss, weighted, alpha)
 
     def log_columns(self, k: int) -> dict[str, Any]:
         """Member k's progress columns: alpha, distance and its window's diagnostics (closing

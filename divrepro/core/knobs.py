@@ -96,11 +96,11 @@ def apply_point(cfg: Any, point: Point) -> Any:
     if foreign:
         raise UserError(f"{cfg.method} has no {', '.join(foreign)} to tune")
     div = {KNOBS[k][0][4:]: v for k, v in point.items() if KNOBS[k][0].startswith("div.")}
-    if div:
-        if cfg.diversity is None:
-            raise UserError(f"{cfg.method} has no diversity term to tune ({', '.join(div)})")
-        top["div"] = dataclasses.replace(cfg.div, **div)
-    try:
+    if div and cfg.diversity is None:
+        raise UserError(f"{cfg.method} has no diversity term to tune ({', '.join(div)})")
+    try:  # the configs' own checks, one line each
+        if div:
+            top["div"] = dataclasses.replace(cfg.div, **div)
         return dataclasses.replace(cfg, **top)
     except ValueError as err:
         raise UserError(f"setting {setting_name(point)}: {err}") from None

@@ -12,6 +12,12 @@ import numpy as np
 import torch
 
 
+def replay_bytes(capacity: int, obs_dim: int, n_actions: int = 0, action_dim: int = 0) -> int:
+    """The bytes one member's :class:`EnsembleReplay` holds (its arrays, full or not)."""
+    action = 4 * action_dim if action_dim else 8
+    return capacity * (4 * 2 * obs_dim + action + 4 + 4 + 4 * n_actions)
+
+
 class EnsembleReplay:
     """Ring buffers of shape (E, capacity, ...) in numpy; samples come back as torch tensors."""
 

@@ -24,7 +24,6 @@ GAMES = {
     "Alien": "alien", "Qbert": "qbert", "Frostbite": "frostbite", "Enduro": "enduro",
     "BankHeist": "bank_heist",
 }
-HARD_EXPLORATION = ("Freeway", "Venture", "MontezumaRevenge", "Alien", "Qbert", "Frostbite")
 FRAME_SKIP = 4
 STACK = 4
 CARTPOLE = "CartPole-v1"

@@ -12,6 +12,7 @@ from divrepro.report import figures, scores
 from divrepro.report.claims import claim_frame, claims_markdown, readings, verdict_frame
 from divrepro.report.gap import write_gap_table
 from divrepro.report.load import find_runs, is_section_run, no_runs_error
+from divrepro.report.machines import machines_frame, machines_markdown
 from divrepro.report.page import page_html
 from divrepro.report.summary import summary_claims, summary_markdown
 from divrepro.report.table1 import table1_frame, table1_latex, table1_markdown
@@ -125,6 +126,9 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True) -> 
                            index=False))):
         atomic_write_text(tables_dir / name, text)
         written.append(tables_dir / name)
+    machines_md = machines_markdown(machines_frame(runs, dirs))
+    atomic_write_text(tables_dir / "machines.md", machines_md)
+    written.append(tables_dir / "machines.md")
     if not pages:
         return written
     rel = [p.relative_to(out) for p in images]
@@ -143,6 +147,7 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True) -> 
     blocks += [(title, text, figs(f"{key}_")) for key, title in
                (("mujoco", "MuJoCo"), ("atari", "Atari"))
                if (text := section_md.get(key))]
+    blocks.append(("The machines behind the runs", machines_md, []))
     readme = ["# divrepro report", "", intro, "", "## The paper's claims and our verdicts", "",
               claims_summary]
     for heading, text, images_ in blocks:

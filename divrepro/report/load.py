@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import functools
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +21,7 @@ class Run:
     spec: dict[str, Any]
     progress: pd.DataFrame
     result: dict[str, Any]
+    meta: dict[str, Any] = field(default_factory=dict)  # config.json's: versions, machine
 
     @property
     def section(self) -> str:
@@ -103,7 +104,8 @@ def bin_visits(size: int, cells: np.ndarray, counts: np.ndarray, max_side: int) 
 
 def load_run(path: Path) -> Run:
     try:
-        spec = json.loads((path / "config.json").read_text())["run"]
+        config = json.loads((path / "config.json").read_text())
+        spec, meta = config["run"], config.get("meta") or {}
         result = json.loads((path / "result.json").read_text())
         csv = path / "progress.csv"
         progress = pd.read_csv(csv if csv.exists() else path / "progress.csv.gz")
@@ -112,7 +114,7 @@ def load_run(path: Path) -> Run:
     missing = [c for c in PROGRESS_COLUMNS if c not in progress.columns]
     if missing:
         raise UserError(f"malformed {path / 'progress.csv'}: missing columns {missing}")
-    return Run(path, spec, progress, result)
+    return Run(path, spec, progress, result, meta)
 
 
 def find_runs(runs_dir: Path, tuning: bool = False) -> list[Run]:

@@ -10,8 +10,6 @@ from divrepro.paper import GRIDWORLD_SIZES, METHOD_LABELS, TABLE1, TABLE1_METHOD
 from divrepro.report.load import Run
 from divrepro.stats import mean_sd
 
-GRIDWORLD_METHODS = TABLE1_METHODS
-
 REWARD_ORDER = ("deceptive", "sparse")
 
 
@@ -36,7 +34,7 @@ def table1_frame(runs: list[Run]) -> pd.DataFrame:
     readings = sorted({k[0] for k in values}, key=lambda r: (r != "scaled", r)) or ["scaled"]
     keys = set(values) | {(r, *k) for r in readings for k in TABLE1}
     sizes = sorted({k[2] for k in keys} | set(GRIDWORLD_SIZES))
-    methods = list(GRIDWORLD_METHODS) + sorted({k[3] for k in keys} - set(GRIDWORLD_METHODS))
+    methods = list(TABLE1_METHODS) + sorted({k[3] for k in keys} - set(TABLE1_METHODS))
     rows = []
     for reading in readings:
         for reward in REWARD_ORDER:

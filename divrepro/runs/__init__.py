@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from divrepro import __version__
+from divrepro.core import numerics
 from divrepro.core.errors import UserError
 from divrepro.core.progress import PROGRESS_COLUMNS
 
@@ -83,12 +84,6 @@ def atomic_write_json(path: Path, obj: Any) -> None:
     atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=True) + "\n")
 
 
-def atomic_save_npy(path: Path, array: np.ndarray) -> None:
-    buf = io.BytesIO()
-    np.save(buf, array)
-    atomic_write_bytes(path, buf.getvalue())
-
-
 def atomic_save_npz(path: Path, **arrays: np.ndarray) -> None:
     """Compressed npz, written atomically."""
     buf = io.BytesIO()
@@ -122,11 +117,15 @@ def package_versions() -> dict[str, str]:
 
 
 def meta() -> dict[str, Any]:
+    """What config.json records beside the run: versions, commit, time, and the machine with
+    its numerics (core/numerics.py: CPU model, torch's instruction set, MKL and oneDNN, the
+    switches in force, threads), which decide whether two runs can be bit-identical."""
     return {
         "versions": package_versions(),
         "git_commit": _git_commit(),
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "machine": {"cpus": os.cpu_count(), "platform": platform.platform()},
+        "numerics": numerics.record(),
     }
 
 

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from divrepro import runs
+from divrepro.core.errors import UserError
 from divrepro.core.trainer import Trainer
 from divrepro.runs import checkpoint, locks
 
@@ -67,10 +68,20 @@ def train_resumable(
         on_steps(trainer.step * n)
     report = (lambda k: on_steps(k * n)) if on_steps is not None else None
 
+    saved = [trainer.step] if state is not None else []  # the step of the last checkpoint
+
     def save() -> None:
         full = trainer.state_dict()
         for k, path in enumerate(paths):
-            checkpoint.save(path, checkpoint.split(full, k))
+            try:
+                checkpoint.save(path, checkpoint.split(full, k))
+            except OSError as err:  # a full disk: the previous checkpoint is still whole
+                kept = (f"its checkpoint of step {saved[-1]:,} ({checkpoint.PREVIOUS}) survives"
+                        " and the same command resumes from it" if saved else
+                        "no earlier checkpoint exists, so the same command starts it again")
+                raise UserError(f"{path}: cannot write the checkpoint of step "
+                                f"{trainer.step:,} ({err.strerror or err}); {kept}") from None
+        saved.append(trainer.step)
 
     with StopFlag() as flag:
         while not trainer.finished:
@@ -96,19 +107,29 @@ def finish_runs(
     """
     per_seed = trainer.seed_state()
     for k, path in enumerate(paths):
-        runs.write_progress(path, trainer.rows[k],
-                            trainer.columns)
-        if extra is not None:
-            extra(k, path)
-        runs.write_result(path, trainer.rows[k], {
-            "steps": total_steps,
-            "wall_time_s": round(trainer.elapsed, 2),
-            "batched_seeds": batched,
-            "steps_per_s": round(total_steps / max(trainer.elapsed, 1e-9), 1),
-            "learner_sha256": checkpoint.tensor_digest(per_seed, k),
-        })
+        try:
+            _write_results(trainer, k, path, total_steps, batched, per_seed, extra)
+        except OSError as err:
+            raise UserError(f"{path}: cannot write its results ({err.strerror or err}); its "
+                            "last checkpoint survives: free some room and run the same "
+                            "command again") from None
         checkpoint.remove(path)
         runs.append_history(path, "finish", trainer.step)
+
+
+def _write_results(trainer: Trainer, k: int, path: Path, total_steps: int, batched: int,
+                   per_seed: dict[str, Any], extra: Callable[[int, Path], None] | None) -> None:
+    """progress.csv, the section's extras and result.json (last) of seed index ``k``."""
+    runs.write_progress(path, trainer.rows[k], trainer.columns)
+    if extra is not None:
+        extra(k, path)
+    runs.write_result(path, trainer.rows[k], {
+        "steps": total_steps,
+        "wall_time_s": round(trainer.elapsed, 2),
+        "batched_seeds": batched,
+        "steps_per_s": round(total_steps / max(trainer.elapsed, 1e-9), 1),
+        "learner_sha256": checkpoint.tensor_digest(per_seed, k),
+    })
 
 
 def run_seeds(

@@ -71,7 +71,7 @@ def family(method: str) -> str:
     raise UserError(f"unknown method {method!r}; choose from {', '.join(METHODS)}")
 
 
-class Atari(Section):
+class Atari(Section[AtariOptions]):
     name = "atari"
     methods = METHODS
     default_methods = ("div-dqn-dis",)
@@ -104,6 +104,13 @@ class Atari(Section):
         prior_every = 100 if updates >= 1_000 else max(1, updates // 10)
         return a2c.A2CConfig(method=method, total_steps=total_steps, prior_every=prior_every,
                              **opts.fields(("prior_target", "precision")))
+
+    def member_bytes(self, cell: str, cfg: Any) -> int:
+        """The DQN family's frame-once replay (one 84x84 byte frame and its Q' per step);
+        A2C holds no replay."""
+        if not isinstance(cfg, DQNConfig):
+            return 0
+        return min(cfg.buffer_size, cfg.total_steps) * (84 * 84 + 8 + 4 + 4 + 1 + 4 * 18)
 
     def env_spec(self, cell: str, opts: AtariOptions) -> dict[str, Any]:
         return {"game": cell, "frame_skip": 4, "sticky_actions": 0.0}

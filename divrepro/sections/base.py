@@ -15,7 +15,7 @@ import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Generic, TypeVar
 
 import torch
 
@@ -47,11 +47,14 @@ class NoOptions:
     """The options of a section that has none of its own (MuJoCo)."""
 
 
-class Section:
+Opts = TypeVar("Opts")  # a section's options dataclass
+
+
+class Section(Generic[Opts]):
     """One section of the paper. Subclasses fill in the class attributes and four methods.
 
     ``options_type`` is the section's frozen options dataclass (the gridworld's input reading
-    and env changes, Atari's replay size, prior target and precision): built and validated
+    and env changes, Atari's buffer size, prior target and precision): built and validated
     once by the CLI and passed, unchanged, to :meth:`config`, :meth:`env_spec` and
     :meth:`make_trainer` through :func:`run_cell`, the sweeps and tuning.
     """
@@ -68,16 +71,16 @@ class Section:
         """Env (agent) steps per seed of ``cell`` at a named budget."""
         raise NotImplementedError
 
-    def config(self, cell: str, method: str, total_steps: int, opts: Any) -> Any:
+    def config(self, cell: str, method: str, total_steps: int, opts: Opts) -> Any:
         """The learner config of a cell at ``total_steps`` steps per seed."""
         raise NotImplementedError
 
-    def env_spec(self, cell: str, opts: Any) -> dict[str, Any]:
+    def env_spec(self, cell: str, opts: Opts) -> dict[str, Any]:
         """What config.json's ``run.env`` records of the cell's environment."""
         raise NotImplementedError
 
     def make_trainer(self, cell: str, cfg: Any, seeds: list[int], device: torch.device,
-                     opts: Any, members: list[Any] | None = None) -> Trainer:
+                     opts: Opts, members: list[Any] | None = None) -> Trainer:
         """The cell's trainer; ``members``: one config per seed when they differ (a tuning
         grid, core/members.py), where the section's learner allows it."""
         raise NotImplementedError
@@ -85,7 +88,7 @@ class Section:
     def check_cell(self, cell: str) -> None:
         """Raise UserError for a cell this section does not have."""
 
-    def options(self, opts: Any = None) -> Any:
+    def options(self, opts: Opts | None = None) -> Opts:
         """``opts``, or the defaults; TypeError for another section's options."""
         if opts is None:
             return self.options_type()
@@ -93,6 +96,16 @@ class Section:
             raise TypeError(f"the {self.name} section takes {self.options_type.__name__}, "
                             f"not {type(opts).__name__}")
         return opts
+
+    def member_bytes(self, cell: str, cfg: Any) -> int:
+        """About how many bytes one seed of ``cell`` holds while it trains (0: unknown)."""
+        return 0
+
+    def check_memory(self, cell: str, cfg: Any, members: int) -> None:
+        """Refuse, before anything allocates, an ensemble that would not fit in memory."""
+        from divrepro.core.memory import check_fits
+
+        check_fits(members, self.member_bytes(cell, cfg), f"{self.name} {cell} {cfg.method}")
 
     def write_extras(self, trainer: Trainer, k: int, path: Path) -> None:
         """Files a run adds beside progress.csv (the gridworld's visit counts)."""
@@ -104,13 +117,13 @@ class Section:
         return steps if steps is not None else self.steps(budget, cell)
 
     def run_spec(self, cell: str, method: str, seed: int, budget: str, cfg: Any,
-                 opts: Any) -> dict[str, Any]:
+                 opts: Opts) -> dict[str, Any]:
         """Everything that determines a run's result: what config.json's ``run`` holds."""
         return {"section": self.name, "env": self.env_spec(cell, opts), "method": method,
                 "seed": seed, "budget": budget, "agent": cfg.to_dict()}
 
     def paths_and_specs(self, runs_dir: Path, cell: str, method: str, seeds: list[int],
-                        budget: str, steps: int | None, opts: Any
+                        budget: str, steps: int | None, opts: Opts
                         ) -> tuple[Any, dict[int, Path], dict[int, dict[str, Any]]]:
         cfg = self.config(cell, method, self.resolve_steps(budget, cell, steps), opts)
         paths = {s: runs.seed_dir(runs_dir, self.name, cell, method, s) for s in seeds}
@@ -118,9 +131,15 @@ class Section:
         return cfg, paths, specs
 
     def check_runs(self, runs_dir: Path, cells: list[tuple[str, str]], seeds: list[int],
-                   budget: str, steps: int | None, opts: Any = None) -> None:
-        """Refuse, before anything trains, run directories that hold another configuration."""
+                   budget: str, steps: int | None, opts: Opts | None = None,
+                   batch: bool = True) -> None:
+        """Refuse, before anything trains, ensembles that would not fit in memory and run
+        directories that hold another configuration."""
         opts = self.options(opts)
+        together = len(seeds) if batch and self.batch_seeds else 1
+        for cell, method in cells:  # memory first: it needs no run directory
+            cfg = self.config(cell, method, self.resolve_steps(budget, cell, steps), opts)
+            self.check_memory(cell, cfg, together)
         runs.check_writable(runs_dir)
         for cell, method in cells:
             _, paths, specs = self.paths_and_specs(runs_dir, cell, method, seeds, budget,
@@ -130,8 +149,8 @@ class Section:
 
 
 def train_group(
-    section: Section, cell: str, cfg: Any, seeds: list[int], paths: list[Path],
-    specs: list[dict[str, Any]], device: torch.device, opts: Any, label: str,
+    section: Section[Opts], cell: str, cfg: Any, seeds: list[int], paths: list[Path],
+    specs: list[dict[str, Any]], device: torch.device, opts: Opts, label: str,
     checkpoint_every: int, on_steps: Callable[[int], None] | None, log: Callable[[str], None],
     members: list[Any] | None = None,
 ) -> Trainer:
@@ -149,8 +168,8 @@ def train_group(
 
 
 def run_cell(
-    section: Section, runs_dir: Path, cell: str, method: str, seeds: list[int], budget: str,
-    steps: int | None = None, *, options: Any = None, batch: bool | None = None,
+    section: Section[Opts], runs_dir: Path, cell: str, method: str, seeds: list[int], budget: str,
+    steps: int | None = None, *, options: Opts | None = None, batch: bool | None = None,
     on_steps: Callable[[int], None] | None = None, checkpoint_every: int | None = None,
     wait_for_lock: bool = True, log: Callable[[str], None] = _stderr, device: str = "cpu",
 ) -> list[SeedOutcome]:
@@ -170,6 +189,8 @@ def run_cell(
     every = checkpoint_every or section.checkpoint_every
     cfg, paths, specs = section.paths_and_specs(runs_dir, cell, method, seeds, budget, steps,
                                                 opts)
+    use_batch = section.batch_seeds if batch is None else batch and section.batch_seeds
+    section.check_memory(cell, cfg, len(seeds) if use_batch else 1)
 
     def train(mine: list[int]) -> list[SeedOutcome]:
         trainer = train_group(section, cell, cfg, mine, [paths[s] for s in mine],
@@ -178,5 +199,4 @@ def run_cell(
         return [SeedOutcome(s, "trained", runs.last_ten_average(trainer.rows[k]), paths[s])
                 for k, s in enumerate(mine)]
 
-    use_batch = section.batch_seeds if batch is None else batch and section.batch_seeds
     return run_seeds(seeds, paths, specs, train, batch=use_batch, wait_for_lock=wait_for_lock)

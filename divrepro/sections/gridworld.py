@@ -15,6 +15,7 @@ from divrepro.algos.dqn import DQNConfig
 from divrepro.algos.dqn_trainer import VectorDQNTrainer
 from divrepro.core.errors import UserError
 from divrepro.core.knobs import apply_point
+from divrepro.core.replay import replay_bytes
 from divrepro.core.trainer import Trainer
 from divrepro.envs.gridworld import (
     REWARD_SETTINGS,
@@ -100,7 +101,7 @@ def encoder(obs: str, size: int) -> Callable[[np.ndarray], np.ndarray]:
     raise UserError(f"unknown observation encoding {obs!r}; choose scaled or raw")
 
 
-class Gridworld(Section):
+class Gridworld(Section[GridworldOptions]):
     name = "gridworld"
     methods = METHODS
     default_methods = TABLE1_METHODS
@@ -155,6 +156,11 @@ class Gridworld(Section):
                            opts.timeout_terminal)
         return VectorDQNTrainer(cfg, env, seeds, encoder(opts.obs, size), 2, 4,
                                 members=members)
+
+    def member_bytes(self, cell: str, cfg: DQNConfig) -> int:
+        """A seed's replay (2-d observations, 4 actions' Q') and its visit counts at most."""
+        size = parse_cell(cell)[1]
+        return replay_bytes(cfg.buffer_size, 2, n_actions=4) + 16 * size * size
 
     def write_extras(self, trainer: Trainer, k: int, path: Path) -> None:
         """``visits.npz``: the cells seed k entered (flat ids row * size + col) and how often,

@@ -49,22 +49,25 @@ def variant_options(name: str) -> GridworldOptions:
 
 
 def run_variant(runs_dir: Path, name: str, seeds: list[int], budget: str,
-                steps: int | None = None, **kwargs: Any) -> list[SeedOutcome]:
-    """Train (or skip, when finished) one variant's DQN runs on sparse 50x50; ``kwargs`` go to
-    sections.base.run_cell (batch, on_steps, log, checkpoint_every)."""
+                steps: int | None = None, *, on_steps: Callable[[int], None] | None = None,
+                checkpoint_every: int | None = None,
+                log: Callable[[str], None] = lambda msg: None) -> list[SeedOutcome]:
+    """Train (or skip, when finished) one variant's DQN runs on sparse 50x50."""
     from divrepro.sections.base import run_cell
     from divrepro.sections.gridworld import SECTION
 
     return run_cell(SECTION, Path(runs_dir) / name, CELL, METHOD, seeds, budget, steps,
-                    options=variant_options(name), **kwargs)
+                    options=variant_options(name), on_steps=on_steps,
+                    checkpoint_every=checkpoint_every, log=log)
 
 
 def run_gap(runs_dir: Path, names: list[str], seeds: list[int], budget: str,
             steps: int | None = None, log: Callable[[str], None] = print,
-            **kwargs: Any) -> dict[str, list[SeedOutcome]]:
+            checkpoint_every: int | None = None) -> dict[str, list[SeedOutcome]]:
     """Every named variant in turn; each is resumable on its own."""
     out = {}
     for name in names:
         log(f"baseline gap: {name} ({VARIANTS[name][0]})")
-        out[name] = run_variant(runs_dir, name, seeds, budget, steps, log=log, **kwargs)
+        out[name] = run_variant(runs_dir, name, seeds, budget, steps, log=log,
+                                checkpoint_every=checkpoint_every)
     return out

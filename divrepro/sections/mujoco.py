@@ -12,6 +12,7 @@ from divrepro.algos.ddpg import METHODS, DDPGConfig
 from divrepro.algos.ddpg_trainer import DDPGTrainer
 from divrepro.core.errors import UserError
 from divrepro.core.knobs import apply_point
+from divrepro.core.replay import replay_bytes
 from divrepro.paper import MUJOCO_SPARSE_STEPS
 from divrepro.sections.base import NoOptions, Section, learning_starts_for
 
@@ -25,6 +26,11 @@ TASKS = {
     "SparseReacher": "divrepro/SparseReacher-v0",
     "SparseHalfCheetah": "divrepro/SparseHalfCheetah-v0",
 }
+# (observation, action) sizes, to size a replay before any env is built (building one writes
+# MUJOCO_LOG.TXT where MuJoCo warns); tests/algos/test_ddpg.py checks them against the envs
+TASK_DIMS = {"HalfCheetah": (17, 6), "Humanoid": (348, 17), "Pusher": (23, 7),
+             "Thrower": (23, 7), "Striker": (23, 7), "SparseReacher": (10, 2),
+             "SparseHalfCheetah": (17, 6)}
 # the sparse tasks' budgets from Fig. 5 (divrepro/paper.py); 1M for the dense tasks
 PAPER_STEPS = MUJOCO_SPARSE_STEPS
 
@@ -40,7 +46,7 @@ PRESETS: dict[str, dict[str, Any]] = {
 }
 
 
-class Mujoco(Section):
+class Mujoco(Section[NoOptions]):
     name = "mujoco"
     methods = METHODS
     default_methods = METHODS
@@ -63,6 +69,12 @@ class Mujoco(Section):
         cfg = DDPGConfig(method=method, total_steps=total_steps,
                          learning_starts=learning_starts_for(total_steps))
         return apply_point(cfg, PRESETS.get(method, {}))
+
+    def member_bytes(self, cell: str, cfg: DDPGConfig) -> int:
+        """A seed's replay (capped at the budget, as the trainer caps it) and its env."""
+        obs_dim, act_dim = TASK_DIMS[cell]
+        replay = replay_bytes(min(cfg.buffer_size, cfg.total_steps), obs_dim, action_dim=act_dim)
+        return replay + 2**20  # about a MiB for the env and the five small networks
 
     def env_spec(self, cell: str, opts: NoOptions) -> dict[str, Any]:
         return {"id": TASKS[cell], "task": cell}

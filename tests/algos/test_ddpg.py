@@ -245,3 +245,16 @@ def test_mujoco_configs_carry_the_tuned_presets():
             assert got == value, (method, knob)
     assert SECTION.config("SparseReacher", "ddpg-div-dis", 1_000,
                           SECTION.options()).div.delta == 0.6
+
+
+def test_the_task_sizes_that_size_replays_are_the_envs():
+    import gymnasium as gym
+
+    from divrepro.sections.mujoco import TASK_DIMS, TASKS
+
+    assert set(TASK_DIMS) == set(TASKS)
+    for task, env_id in TASKS.items():
+        env = gym.make(env_id)
+        got = (env.observation_space.shape[0], env.action_space.shape[0])
+        env.close()
+        assert got == TASK_DIMS[task], task

@@ -18,8 +18,9 @@ def divrepro(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess
 @pytest.fixture(scope="module")
 def smoke_runs(tmp_path_factory) -> Path:
     runs = tmp_path_factory.mktemp("runs")
-    r = divrepro("gridworld", "--size", "50", "--reward", "sparse", "--method", "div-dqn",
-                 "--seeds", "1", "--budget", "smoke", "--runs-dir", str(runs))
+    r = divrepro("--numerics", "portable", "gridworld", "--size", "50", "--reward", "sparse",
+                 "--method", "div-dqn", "--seeds", "1", "--budget", "smoke",
+                 "--runs-dir", str(runs))
     assert r.returncode == 0, r.stderr
     r = divrepro("gridworld", "--size", "12", "--budget", "smoke", "--seeds", "2",
                  "--runs-dir", str(runs))
@@ -32,6 +33,14 @@ def test_gridworld_smoke_writes_the_contract(smoke_runs):
     for name in ("config.json", "progress.csv", "visits.npz", "result.json"):
         assert (d / name).is_file(), name
     assert len(list((smoke_runs / "gridworld").glob("*-12/*/seed-*"))) == 12
+    # every run records its numerics; --numerics portable capped the three libraries
+    import json
+
+    num = json.loads((d / "config.json").read_text())["meta"]["numerics"]
+    assert num["mode"] == "portable" and num["isa"] == "AVX2" and num["cpu"]
+    assert num["env"]["ONEDNN_MAX_CPU_ISA"] == "AVX2" and num["threads"] == 1
+    other = smoke_runs / "gridworld" / "sparse-12" / "dqn" / "seed-0" / "config.json"
+    assert json.loads(other.read_text())["meta"]["numerics"]["mode"] == "native"
 
 
 def test_rerun_skips_finished(smoke_runs):
@@ -51,6 +60,8 @@ def test_report_writes_tables_and_figures(smoke_runs, tmp_path):
     md = (out / "tables" / "table1.md").read_text()
     assert "- [paper 0.604]" in md  # deceptive 100x100 has no runs: shown as '-'
     assert "(n=2)" in md
+    machines = (out / "tables" / "machines.md").read_text()  # which CPUs made the runs
+    assert "portable (1)" in machines and "native (12)" in machines
 
 
 def test_help_and_version():
@@ -75,6 +86,13 @@ def test_help_and_version():
     ["gridworld", "--seed", "-1"],
     ["gridworld", "--seed", "18446744073709551616"],  # once a traceback from core/rng.py
     ["gridworld", "--seeds", "2", "--seed", "1"],
+    ["gridworld", "--seeds", "1000000"],  # refused before it allocates: memory
+    ["mujoco", "--task", "SparseHalfCheetah", "--seeds", "1000000"],
+    ["gridworld", "--runs-dir", ""],  # an empty path is not the current directory
+    ["report", "--out", ""],
+    ["tune", "gridworld", "--size", "10", "--method", "div-dqn", "--grid", "c=-1"],
+    ["tune", "gridworld", "--size", "10", "--method", "dqn", "--grid", "lr=0"],
+    ["--numerics", "fast", "gridworld"],
     ["gridworld", "--budget", "huge"],
     ["gridworld", "--steps", "0"],
     ["gridworld", "--runs-dir", "/proc/forbidden"],

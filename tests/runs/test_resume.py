@@ -156,6 +156,38 @@ def _reference(tmp_path: Path) -> Path:
     return ref / "gridworld" / "sparse-8" / "dqn" / "seed-0"
 
 
+def test_a_full_disk_is_one_line_and_the_previous_checkpoint_resumes(tmp_path, monkeypatch):
+    """No room for a checkpoint: UserError naming the run and the checkpoint that survived;
+    the same command then resumes from it and ends as an uninterrupted run."""
+    import errno
+
+    from divrepro.core.errors import UserError
+    from divrepro.runs import checkpoint as ckpt
+
+    runs, ref = tmp_path / "runs", tmp_path / "ref"
+    real, calls = ckpt.atomic_write_bytes, []
+
+    def full_after_two(path, data):
+        calls.append(path)
+        if len(calls) > 2:  # step 300 saved (both seeds), step 600 finds the disk full
+            raise OSError(errno.ENOSPC, "No space left on device")
+        real(path, data)
+
+    monkeypatch.setattr(ckpt, "atomic_write_bytes", full_after_two)
+    with pytest.raises(UserError, match=r"seed-0: cannot write the checkpoint of step 600 "
+                       r"\(No space left on device\); its checkpoint of step 300"):
+        run_cell(runs, "sparse", 8, "dqn", [0, 1], "smoke", steps=1_500, checkpoint_every=300,
+                 log=lambda m: None)
+    monkeypatch.setattr(ckpt, "atomic_write_bytes", real)
+    run_cell(runs, "sparse", 8, "dqn", [0, 1], "smoke", steps=1_500, checkpoint_every=300,
+             log=lambda m: None)
+    run_cell(ref, "sparse", 8, "dqn", [0, 1], "smoke", steps=1_500, log=lambda m: None)
+    for k in (0, 1):
+        rel = f"gridworld/sparse-8/dqn/seed-{k}/progress.csv"
+        got = pd.read_csv(runs / rel).drop(columns="wall_time")
+        pd.testing.assert_frame_equal(got, pd.read_csv(ref / rel).drop(columns="wall_time"))
+
+
 def test_truncated_checkpoint_falls_back_to_previous(tmp_path):
     runs, seed0 = _interrupted_run(tmp_path)
     data = (seed0 / checkpoint.CURRENT).read_bytes()

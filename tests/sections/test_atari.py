@@ -75,6 +75,28 @@ def test_eq7_diversity_by_hand():
     assert share.item() == 0.5  # the first prior's KL (0.144) is above c, the second's (0) not
 
 
+def test_the_learners_term_equals_eq7_diversity():
+    """Div-A2C's learner computes Eq. 7 through core/diversity_term.DiversityTerm; the pure
+    eq7_diversity of README gives the same term, clipped share and mean KL."""
+    from divrepro.core.diversity_term import DiversityTerm
+
+    g = torch.Generator().manual_seed(0)
+    logits = torch.randn(16, 4, generator=g, requires_grad=True)
+    priors = [torch.randn(16, 4, generator=g) for _ in range(3)]
+    weights = np.array([1.0, 0.0, -1.0])
+    cfg = a2c.A2CConfig(method="div-a2c-pro")
+    term = DiversityTerm([cfg])
+    alpha = float(term.alpha[0])
+    div, mean_kl, share = a2c.eq7_diversity(logits, priors, weights, cfg.div.clip_c)
+    w = torch.as_tensor(weights, dtype=torch.float32)[:, None]
+    base = torch.zeros(1)
+    loss = term.loss(base, a2c.eq7_distances(logits, priors)[None], logits, 0, 1, w[None])
+    assert loss.item() == pytest.approx(-alpha * div.item(), rel=1e-6)
+    window = term.window.pop(0)
+    assert window["distance_mean"] == pytest.approx(mean_kl.item(), rel=1e-6)
+    assert window["clipped_share"] == pytest.approx(share.item())
+
+
 def test_eq7_with_the_argmax_target_by_hand():
     """target "argmax": each prior becomes a one-hot of its greedy action, D = -log pi(a'|s).
     pi = (0.2, 0.8); prior 1 prefers action 0, prior 2 action 1."""
