@@ -4,7 +4,8 @@ Each finished run directory records everything that decides its result (config.j
 ``run``). :func:`rebuild` turns that back into a section's cell, options and budget; the
 rerun trains in a scratch directory through the same ``run_cell`` (a cell's seeds as one
 ensemble, which gives each seed what it gives alone), and its ``run`` must equal the committed
-one, or the run is reported as not rebuilt. Then, per run: *identical* (progress.csv apart
+one, fields added to the code since apart (:func:`spec_gaps`), or the run is reported as not
+rebuilt. Then, per run: *identical* (progress.csv apart
 from wall_time, and learner_sha256 where the committed run has one) or *different*; and per
 cell, when any run differs: whether the rerun's mean last-ten return lies inside the committed
 seeds' 95% bootstrap interval. The CPUs of both sides are printed beside (core/numerics.py).
@@ -46,6 +47,27 @@ def cell_of(run: dict[str, Any]) -> str:
     if run["section"] == "gridworld":
         return f"{env['reward']}-{env['size']}"
     return env["task"] if run["section"] == "mujoco" else env["game"]
+
+
+def spec_gaps(committed: dict[str, Any], rerun: dict[str, Any], at: str = ""
+              ) -> tuple[list[str], list[str]]:
+    """(fields that differ, fields only the rerun has) between two config.json ``run``s. A
+    field only the rerun has was added to the code after the committed run (``precision``
+    was, on 2026-12-15); it holds its default, so the two runs are still the same run."""
+    differ, added = [], []
+    for key in sorted(set(committed) | set(rerun)):
+        where = f"{at}/{key}"
+        if key not in committed:
+            added.append(where)
+        elif key not in rerun:
+            differ.append(where)
+        elif isinstance(committed[key], dict) and isinstance(rerun[key], dict):
+            d, a = spec_gaps(committed[key], rerun[key], where)
+            differ += d
+            added += a
+        elif committed[key] != rerun[key]:
+            differ.append(where)
+    return differ, added
 
 
 def progress_digest(path: Path) -> str:
@@ -133,14 +155,16 @@ def verify(root: Path, scratch: Path, cell: str | None = None, method: str | Non
         by_seed = {o.seed: o.path for o in out}
         for c in sorted(members, key=lambda m: int(m.run["seed"])):
             new = by_seed[int(c.run["seed"])]
-            rebuilt = json.loads((new / "config.json").read_text())["run"] == c.run
+            differ, added = spec_gaps(c.run, json.loads((new / "config.json").read_text())["run"])
+            rebuilt = not differ
             same_progress = progress_digest(new) == progress_digest(c.path)
             theirs = c.result.get("learner_sha256")
             same_learner = theirs is None or run_dirs.read_learner_digest(new) == theirs
             num = c.meta.get("numerics") or {}
             rows.append({
                 "section": section.name, "cell": cell_name, "method": meth,
-                "seed": int(c.run["seed"]), "rebuilt": rebuilt,
+                "seed": int(c.run["seed"]), "rebuilt": rebuilt, "differ": differ,
+                "added": added,
                 "identical": rebuilt and same_progress and same_learner,
                 "learner_compared": theirs is not None,
                 "committed_last10": c.result.get("last10_return"),

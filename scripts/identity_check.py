@@ -43,6 +43,16 @@ RUNS: dict[str, list[str]] = {
     "dqn-freeway": ["atari", "--game", "Freeway", "--method", "div-dqn-dis", "--seed", "0",
                     "--steps", "3000", "--device", "cpu"],
 }
+# the reference runs of portable numerics (issue 27): run with --numerics portable --only ...
+PORTABLE = {
+    "ref-div-dqn": ["gridworld", "--size", "50", "--reward", "sparse", "--method", "div-dqn",
+                    "--seed", "0", "--steps", "20000"],
+    "ref-ddpg-div-dis": ["mujoco", "--task", "SparseReacher", "--method", "ddpg-div-dis",
+                         "--seed", "0", "--steps", "5000", "--device", "cpu"],
+    "ref-a2c-rea": ["atari", "--game", "Freeway", "--method", "div-a2c-rea", "--seed", "0",
+                    "--steps", "35000", "--device", "cpu"],
+}
+RUNS.update(PORTABLE)
 
 
 def digests(root: Path) -> dict[str, dict[str, str | None]]:
@@ -60,12 +70,14 @@ def main() -> None:
     p.add_argument("out", type=Path)
     p.add_argument("--compare", type=Path, help="digests.json of the other version")
     p.add_argument("--only", action="append", help="run only these entries of RUNS")
+    p.add_argument("--numerics", default="native", help="divrepro --numerics (native)")
     args = p.parse_args()
     env = {**os.environ, "PYTHONHASHSEED": "0"}
     for name, argv in RUNS.items():
-        if args.only and name not in args.only:
+        if (name not in args.only) if args.only else name in PORTABLE:
             continue
-        cmd = [sys.executable, "-m", "divrepro.cli.app", *argv, "--runs-dir",
+        cmd = [sys.executable, "-m", "divrepro.cli.app", "--numerics", args.numerics, *argv,
+               "--runs-dir",
                str(args.out / name)]
         print("+", " ".join(cmd[1:]), flush=True)
         subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL)

@@ -11,9 +11,10 @@ import sys
 
 def main(path: str) -> None:
     rows = [json.loads(line) for line in open(path) if line.strip()]
-    key = ("implementation", "method", "precision", "threads", "seeds")
+    key = ("bench", "method", "precision", "threads", "seeds")
     by: dict[tuple, dict[str, float]] = {}
     for r in rows:
+        r["bench"] = r.get("grid") or r.get("env") or r.get("game")  # which bench made it
         k = tuple(r.get(f) for f in key)
         by.setdefault(k, {})[r["numerics"]] = r["steps_per_s"]
     print("| row | seeds | native steps/s | portable steps/s | portable / native |")

@@ -52,3 +52,31 @@ def atari_config(method: str, budget: str, steps: int | None = None, **options: 
 
     return SECTION.config("Freeway", method, SECTION.resolve_steps(budget, "Freeway", steps),
                           AtariOptions(**options))
+
+
+def cli(*args: str, cwd: Path | None = None) -> tuple[int, str, str]:
+    """``divrepro ARGS`` run by its own entry point in this process (no interpreter start-up,
+    no torch import: the bad-input tests): (exit code, stdout, stderr)."""
+    import contextlib
+    import io
+    import os
+    import sys
+
+    from divrepro.cli.app import main
+
+    out, err = io.StringIO(), io.StringIO()
+    argv, here = sys.argv, os.getcwd()
+    sys.argv = ["divrepro", *args]
+    code = 0
+    try:
+        if cwd is not None:
+            os.chdir(cwd)
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                main()
+            except SystemExit as exit_:
+                code = exit_.code if isinstance(exit_.code, int) else int(exit_.code is not None)
+    finally:
+        sys.argv = argv
+        os.chdir(here)
+    return code, out.getvalue(), err.getvalue()

@@ -28,6 +28,16 @@ def test_verify_finds_reruns_identical_and_says_when_one_differs(tmp_path):
     assert cell["identical"] == 1 and cell["within"] is True  # same last-10 returns
 
 
+def test_spec_gaps_tell_a_changed_field_from_one_added_since():
+    from divrepro.verify import spec_gaps
+
+    old = {"agent": {"lr": 1e-4, "div": {"clip_c": 0.01}}, "seed": 0}
+    new = {"agent": {"lr": 1e-4, "div": {"clip_c": 0.01}, "precision": "fp32"}, "seed": 0}
+    assert spec_gaps(old, new) == ([], ["/agent/precision"])
+    new["agent"]["div"]["clip_c"] = 0.1
+    assert spec_gaps(old, new) == (["/agent/div/clip_c"], ["/agent/precision"])
+
+
 def test_rebuild_gives_back_each_sections_cell_and_options(tmp_path):
     from divrepro.sections.atari import AtariOptions
 

@@ -18,6 +18,7 @@ import torch
 
 from divrepro.algos import a2c
 from divrepro.bench.gridworld import BenchRow, sb3_rate
+from divrepro.core.numerics import bench_keys
 from divrepro.sections.atari import DQN_FAMILY, SECTION, AtariOptions
 
 GAME = "Freeway"
@@ -94,7 +95,7 @@ def run_atari_bench(methods: list[str], steps: int, warmup: int, with_sb3: bool,
         rows += [time_divrepro(m, n, warmup, device, threads, p)
                  for p in precisions for m in mine]
     name = torch.cuda.get_device_name() if device != "cpu" else f"{os.cpu_count()} CPUs"
-    machine = {"device": name, "torch": torch.__version__, "game": GAME,
+    machine = {"device": name, **bench_keys(), "torch": torch.__version__, "game": GAME,
                "timed_steps": f"{steps} (A2C {steps * A2C_STEPS_FACTOR})",
                "warmup_steps": str(warmup)}
     return rows, machine

@@ -15,6 +15,7 @@ import numpy as np
 import torch
 
 from divrepro.algos.dqn import DQNConfig
+from divrepro.core.numerics import bench_keys
 from divrepro.sections.gridworld import SECTION, cell_name, encode_coordinates
 
 
@@ -112,7 +113,7 @@ def run_gridworld_bench(
             sb3 = time_sb3_dqn(size, steps, warmup, t)
             if sb3 is not None:
                 rows.append(sb3)
-    machine = {"cpus": str(os.cpu_count()), "torch": torch.__version__,
+    machine = {"cpus": str(os.cpu_count()), **bench_keys(), "torch": torch.__version__,
                "grid": f"sparse {size}x{size}",
                "timed_steps": str(steps), "warmup_steps": str(warmup)}
     return rows, machine

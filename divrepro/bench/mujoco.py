@@ -16,6 +16,7 @@ import torch
 from divrepro.algos.ddpg import DDPGConfig
 from divrepro.algos.ddpg_trainer import DDPGTrainer
 from divrepro.bench.gridworld import BenchRow, sb3_rate
+from divrepro.core.numerics import bench_keys
 
 ENV_ID = "HalfCheetah-v5"
 
@@ -66,6 +67,7 @@ def run_mujoco_bench(methods: list[str], seed_counts: list[int], steps: int, war
     for method in methods:
         for n in seed_counts:
             rows.append(time_divrepro_ddpg(method, n, steps, warmup, threads))
-    machine = {"cpus": str(os.cpu_count()), "torch": torch.__version__, "env": ENV_ID,
+    machine = {"cpus": str(os.cpu_count()), **bench_keys(), "torch": torch.__version__,
+               "env": ENV_ID,
                "timed_steps": str(steps), "warmup_steps": str(warmup)}
     return rows, machine

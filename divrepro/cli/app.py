@@ -55,8 +55,6 @@ app = typer.Typer(
 app.add_typer(bench_app, name="bench")
 app.add_typer(sweep_app, name="sweep")
 app.add_typer(tune_app, name="tune")
-app.command()(gap)
-app.command()(verify)
 
 
 def version_callback(value: bool) -> None:
@@ -236,6 +234,8 @@ def full_summaries(group: typer.Typer) -> None:
             full_summaries(sub.typer_instance)
 
 
+app.command()(verify)
+app.command()(gap)
 full_summaries(app)
 
 

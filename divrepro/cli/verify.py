@@ -47,13 +47,18 @@ def verify(
         table.add_column(col)
     for r in rows:
         verdict = ("identical" if r["identical"] else
-                   "not rebuilt (config differs)" if not r["rebuilt"] else "different")
+                   f"not rebuilt ({', '.join(r['differ'])} differ)" if not r["rebuilt"]
+                   else "different")
         if r["identical"] and not r["learner_compared"]:
             verdict += " (progress only)"
         table.add_row(r["cell"], r["method"], str(r["seed"]), verdict,
                       f"{_f(r['committed_last10'])} / {_f(r['rerun_last10'])}",
                       r["committed_cpu"], r["rerun_cpu"])
     Console().print(table)
+    added = sorted({a for r in rows for a in r["added"]})
+    if added:
+        console.print(f"fields added to the code since the committed runs (their defaults): "
+                      f"{', '.join(added)}")
     for c in cell_verdicts(rows):
         lo, hi = c["committed_ci"]
         within = {True: "inside", False: "outside", None: "-"}[c["within"]]

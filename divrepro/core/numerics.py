@@ -94,6 +94,15 @@ def _library_versions() -> dict[str, str | None]:
     return {"mkl": mkl.group(1) if mkl else None, "onednn": dnn.group(1) if dnn else None}
 
 
+def bench_keys() -> dict[str, str]:
+    """What a benchmark row says of its machine, so that figures from two CPUs are never
+    read as one machine's: the CPU model, torch's instruction set, the numerics mode."""
+    import torch
+
+    return {"cpu": cpu_model(), "isa": torch.backends.cpu.get_cpu_capability(),
+            "numerics": current_mode()}
+
+
 def record() -> dict[str, Any]:
     """This process's numerics, for config.json's ``meta``: the CPU, the instruction set
     torch dispatches to, the BLAS and oneDNN versions, the switches in force, the threads.

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import torch
-from support import atari_dqn_config, run_atari
+from support import atari_dqn_config, cli, run_atari
 
 from divrepro.algos import a2c, a2c_trainer, dqn_trainer
 from divrepro.envs.atari import make_env
@@ -45,11 +45,10 @@ def test_atari_cli_smoke_then_skip_and_bad_inputs(tmp_path):
     assert spec["agent"]["prior_target"] == "argmax"
     for bad in (["--game", "Pong"], ["--method", "ppo"], ["--budget", "huge"],
                 ["--steps", "0"], ["--device", "tpu"], ["--replay-size", "5"],
-                ["--prior-target", "hard"]):
-        r = subprocess.run(CLI + ["atari", *bad, "--runs-dir", str(runs)], capture_output=True,
-                           text=True, timeout=120)
-        assert r.returncode == 2 and r.stderr.count("\n") == 1, (bad, r.stderr)
-        assert "Traceback" not in r.stderr
+                ["--buffer-size", "5"], ["--prior-target", "hard"], ["--precision", "fp16"]):
+        code, _, err = cli("atari", *bad, "--runs-dir", str(runs))  # in this process
+        assert code == 2 and err.count("\n") == 1, (bad, err)
+        assert "Traceback" not in err
 
 
 def test_report_renders_atari_curves_and_scores(tmp_path):

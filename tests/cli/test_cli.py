@@ -100,12 +100,15 @@ def test_help_and_version():
     ["report", "--runs-dir", "."],
 ])
 def test_bad_input_is_one_line_without_traceback(args, tmp_path):
+    """In this process, through the entry point itself (sys.exit, stderr and all)."""
+    from support import cli
+
     (tmp_path / "keep.txt").write_text("untouched")
-    r = divrepro(*args, cwd=tmp_path)
-    assert r.returncode != 0
-    lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("divrepro: error:"), r.stderr
-    assert "Traceback" not in r.stderr
+    code, _, err = cli(*args, cwd=tmp_path)
+    assert code != 0
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("divrepro: error:"), err
+    assert "Traceback" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.txt"]
 
 
@@ -138,6 +141,8 @@ def test_bench_json_prints_one_object_per_row():
     assert [(x["implementation"], x["method"], x["seeds"]) for x in rows] == [
         ("divrepro", "dqn", 1), ("divrepro", "dqn", 2)]
     assert all(x["steps_per_s"] > 0 and x["x_sb3"] is None for x in rows)
+    # the machine beside every figure: rows from two CPUs are never one machine's
+    assert all(x["cpu"] and x["isa"] and x["numerics"] == "native" for x in rows)
     assert rows[0]["x_own_1_seed"] == 1.0
     assert rows[1]["steps_per_s"] == pytest.approx(2 * rows[1]["steps_per_s_each_seed"], abs=0.2)
 
