@@ -55,10 +55,11 @@ class DDPGConfig(MethodConfig):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        check_ranges(self, positive=("actor_lr", "critic_lr", "batch_size", "buffer_size",
+        check_ranges(self, positive=("batch_size", "buffer_size",
                                      "param_delta", "param_sigma_init", "param_adapt_every",
                                      "ou_dt"),
-                     non_negative=("learning_starts", "ou_sigma", "ou_theta"),
+                     non_negative=("actor_lr", "critic_lr", "learning_starts", "ou_sigma",
+                                   "ou_theta"),
                      unit=("gamma", "tau"))
 
 

@@ -77,9 +77,9 @@ class DQNConfig(MethodConfig):
     def __post_init__(self) -> None:
         super().__post_init__()
         check_precision(self.precision)
-        check_ranges(self, positive=("lr", "adam_eps", "buffer_size", "batch_size", "train_freq",
+        check_ranges(self, positive=("adam_eps", "buffer_size", "batch_size", "train_freq",
                                      "target_update", "noisy_sigma0", "max_grad_norm"),
-                     non_negative=("learning_starts", "exploration_fraction"),
+                     non_negative=("lr", "learning_starts", "exploration_fraction"),
                      unit=("gamma", "eps_start", "eps_final"))
         if self.loss not in LOSSES:
             raise ValueError(f"unknown loss {self.loss!r}; choose from {', '.join(LOSSES)}")

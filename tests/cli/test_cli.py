@@ -91,7 +91,7 @@ def test_help_and_version():
     ["gridworld", "--runs-dir", ""],  # an empty path is not the current directory
     ["report", "--out", ""],
     ["tune", "gridworld", "--size", "10", "--method", "div-dqn", "--grid", "c=-1"],
-    ["tune", "gridworld", "--size", "10", "--method", "dqn", "--grid", "lr=0"],
+    ["tune", "gridworld", "--size", "10", "--method", "dqn", "--grid", "lr=-1e-4"],
     ["--numerics", "fast", "gridworld"],
     ["gridworld", "--budget", "huge"],
     ["gridworld", "--steps", "0"],
@@ -165,12 +165,15 @@ def test_interrupted_report_says_so_in_one_line(tmp_path):
 def test_bench_atari_json_times_both_precisions():
     import json
 
-    r = divrepro("bench", "atari", "--json", "--method", "a2c", "--steps", "160", "--warmup",
+    # the fewest timed steps it takes (10 A2C updates a precision): bf16 is emulated here
+    r = divrepro("bench", "atari", "--json", "--method", "a2c", "--steps", "80", "--warmup",
                  "80", "--no-sb3")
     assert r.returncode == 0, r.stderr
     rows = [json.loads(line) for line in r.stdout.splitlines()]
     assert [(x["implementation"], x["method"], x["precision"]) for x in rows] == [
         ("divrepro", "a2c", "fp32"), ("divrepro", "a2c", "bf16")]
     assert all(x["steps_per_s"] > 0 and "x_sb3" in x for x in rows)
-    r = divrepro("bench", "atari", "--precision", "fp16", "--no-sb3")
-    assert r.returncode == 2 and "--precision" in r.stderr
+    from support import cli
+
+    code, _, err = cli("bench", "atari", "--precision", "fp16", "--no-sb3")
+    assert code == 2 and "--precision" in err

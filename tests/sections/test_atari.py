@@ -13,8 +13,16 @@ from divrepro.algos import a2c, a2c_trainer, dqn_trainer
 from divrepro.algos.icm import ICM, forward_loss, icm_loss, intrinsic_reward, inverse_loss
 from divrepro.core.frame_replay import FrameReplay
 from divrepro.core.noisy import NoisyLinear, factorised_noise
+from divrepro.core.precision import cpu_has_native_bf16
 from divrepro.envs.atari import EpisodeTracker, make_env
 from divrepro.sections import atari as ar
+
+# Learning under bf16 is checked where bf16 is cheap (a GPU, or a CPU with bf16 instructions);
+# on an AVX2-only CPU it is emulated, 7x slower, and the dtype test below covers it instead.
+BF16_IS_CHEAP = torch.cuda.is_available() or cpu_has_native_bf16()
+PRECISIONS_TO_LEARN = ["fp32", pytest.param("bf16", marks=pytest.mark.skipif(
+    not BF16_IS_CHEAP, reason="bf16 is emulated on this CPU (7x slower): the dtype test "
+    "test_bf16_runs_the_training_passes_in_bfloat16 checks it here"))]
 
 
 def test_icm_losses_and_intrinsic_reward_by_hand():
@@ -170,7 +178,7 @@ def test_every_method_runs_the_smoke_budget_on_freeway(method, tmp_path):
     assert f'"steps": {ar.SMOKE_STEPS}' in result
 
 
-@pytest.mark.parametrize("precision", ["fp32", "bf16"])
+@pytest.mark.parametrize("precision", PRECISIONS_TO_LEARN)
 def test_a2c_learns_cartpole_through_the_atari_code_path(precision):
     cfg = a2c.A2CConfig(method="a2c", total_steps=60_000, num_envs=8, precision=precision)
     trainer = a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
@@ -247,7 +255,7 @@ def test_div_a2c_with_tied_priors_has_no_proactive_term_and_its_diagnostics_say_
     assert w["updates"] == 1 and w["grad_share"] == 0.0 and w["distance_mean"] > 1e-4
 
 
-@pytest.mark.parametrize("precision", ["fp32", "bf16"])
+@pytest.mark.parametrize("precision", PRECISIONS_TO_LEARN)
 def test_dqn_learns_cartpole_through_the_atari_code_path(precision):
     cfg = atari_dqn_config(method="dqn", total_steps=20_000, learning_starts=1_000, lr=1e-3,
                              train_freq=1, target_update=500, buffer_size=20_000, eps_final=0.02,
@@ -296,6 +304,32 @@ def test_frame_trainers_draw_only_from_their_named_streams(make):
     assert first.rows[0] and len(first.rows[0]) == len(second.rows[0])
     returns = [[r["return"] for r in t.rows[0]] for t in (first, second, third)]
     assert returns[0] == returns[1] and returns[0] != returns[2]
+
+
+def test_bf16_runs_the_training_passes_in_bfloat16():
+    """Under bf16 the update's forward passes (both families) run in bfloat16 and acting
+    stays float32; a bf16 that quietly ran float32 (autocast off on the CPU) fails here."""
+    def layer_dtypes(net):
+        seen = []
+        for m in net.modules():
+            if isinstance(m, torch.nn.Linear):
+                m.register_forward_hook(lambda mod, inp, out: seen.append(out.dtype))
+        return seen
+
+    cfg = atari_dqn_config(method="dqn", total_steps=150, learning_starts=100, train_freq=1,
+                           buffer_size=150, precision="bf16")
+    trainer = dqn_trainer.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
+    seen = layer_dtypes(trainer.learner.online)
+    trainer.run(until=100)  # acting only: float32
+    assert seen and set(seen) == {torch.float32}
+    seen.clear()
+    trainer.run()  # 50 updates, each with its training forward pass under autocast
+    assert torch.bfloat16 in seen
+    cfg = a2c.A2CConfig(method="a2c", total_steps=8 * 5 * 2, num_envs=8, precision="bf16")
+    trainer = a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
+    seen = layer_dtypes(trainer.learner.model)
+    trainer.run()
+    assert torch.bfloat16 in seen
 
 
 def test_bf16_trains_float32_weights_and_is_recorded():
