@@ -25,7 +25,7 @@ from torch.nn import functional as F
 from divrepro.algos.cnn import ActorCritic
 from divrepro.algos.icm import ICM
 from divrepro.core import rng
-from divrepro.core.config import DiversityConfig, MethodConfig
+from divrepro.core.config import DiversityConfig, MethodConfig, check_ranges
 from divrepro.core.diversity_term import DiversityTerm, PriorPolicies
 from divrepro.core.precision import autocast, check_precision
 from divrepro.diversity import argmax_target_kl, categorical_kl, clip_distance
@@ -70,6 +70,10 @@ class A2CConfig(MethodConfig):
     def __post_init__(self) -> None:
         super().__post_init__()
         check_precision(self.precision)
+        check_ranges(self, positive=("num_envs", "n_steps", "rms_eps", "max_grad_norm",
+                                     "n_priors", "prior_every", "performance_episodes"),
+                     non_negative=("lr", "icm_lr", "ent_coef", "vf_coef"),
+                     unit=("gamma", "rms_alpha"))
         if self.prior_target not in PRIOR_TARGETS:
             raise ValueError(f"unknown prior target {self.prior_target!r}; choose from "
                              f"{', '.join(PRIOR_TARGETS)}")

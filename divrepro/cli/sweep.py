@@ -123,6 +123,9 @@ def check_sweep_args(launch: SimpleNamespace, checkpoint_every: int) -> None:
     check_checkpoint_every(checkpoint_every)
     if launch.workers < 1:
         raise UserError(f"--workers must be at least 1, got {launch.workers}")
+    if not launch.cpus_per_task > 0 or not launch.gpus_per_task >= 0:
+        raise UserError(f"--cpus-per-task must be positive and --gpus-per-task at least 0, "
+                        f"got {launch.cpus_per_task} and {launch.gpus_per_task}")
 
 
 def run_sweep(section: str, tasks: list, launch: SimpleNamespace) -> None:
