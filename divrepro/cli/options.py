@@ -61,7 +61,8 @@ def run_options(default_seeds: int, checkpoint_every: int, unit: str = "env",
         ("seeds", Annotated[int | None, typer.Option(
             help=f"Run seeds 0..N-1. [default: {default_seeds}]")], None),
         ("seed", Annotated[list[int] | None, typer.Option(
-            help="Run this seed; repeatable (instead of --seeds).")], None),
+            help="Run this seed (0 to 1,000,000,000); repeatable (instead of --seeds).")],
+         None),
         ("budget", Annotated[str, typer.Option(help="Named budget: smoke or paper.")], "paper"),
         ("steps", Annotated[int | None, typer.Option(
             help=f"{unit.capitalize()} steps per seed; overrides the budget's.")], None),
