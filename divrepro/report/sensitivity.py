@@ -37,12 +37,18 @@ def member_score(path: Path) -> tuple[float | None, float | None]:
 def tuned_members(method_dir: Path) -> list[tuple[dict[str, Any], int, Path]]:
     """Every member run under ``<runs-dir>/tune/<section>/<cell>/<method>/``, from all the
     ``divrepro tune`` calls that wrote there: (setting, seed, path); a setting's knobs by
-    their field names, whatever name (alias) the run was tuned under."""
-    out = []
+    their field names, whatever name (alias) the run was tuned under. One setting and seed
+    tuned under both spellings (``c=0.01`` and ``clip_c=0.01``) is one member: the first
+    directory in sorted order."""
+    out, seen = [], set()
     for cfg in sorted(Path(method_dir).glob("*/seed-*/config.json"),
                       key=lambda p: (p.parent.parent.name, int(p.parent.name[5:]))):
         run = json.loads(cfg.read_text())["run"]
-        out.append((canonical_point(run["tune"]["setting"]), int(run["seed"]), cfg.parent))
+        point = canonical_point(run["tune"]["setting"])
+        key = (json.dumps(point, sort_keys=True), int(run["seed"]))
+        if key not in seen:
+            seen.add(key)
+            out.append((point, int(run["seed"]), cfg.parent))
     return out
 
 

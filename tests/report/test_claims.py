@@ -304,3 +304,19 @@ def test_score_tables_show_no_active_share_for_a_partly_logged_cell():
     assert _median_share(pd.Series([0.9, 0.8])) == pytest.approx(0.85)
     assert np.isnan(_median_share(pd.Series([0.9, np.nan, 0.8])))
     assert np.isnan(_median_share(pd.Series([None, None], dtype=object)))
+
+
+def test_a_setting_tuned_under_both_spellings_counts_once(tmp_path):
+    """`c=0.01` (an alias, before 2026-12-18) and `clip_c=0.01` are one setting and seed."""
+    import json
+
+    from divrepro.report.sensitivity import tuned_members
+
+    for name, setting in (("c=0.01", {"c": 0.01}), ("clip_c=0.01", {"clip_c": 0.01})):
+        d = tmp_path / name / "seed-1000"
+        d.mkdir(parents=True)
+        (d / "config.json").write_text(json.dumps(
+            {"run": {"seed": 1000, "tune": {"setting": setting}}}))
+    members = tuned_members(tmp_path)
+    assert [(p, s, path.parent.name) for p, s, path in members] == [
+        ({"clip_c": 0.01}, 1000, "c=0.01")]
