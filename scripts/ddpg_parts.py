@@ -26,8 +26,11 @@ if variant in ("lerp", "all"):
         for online, targets in self._soft_pairs:
             torch._foreach_lerp_(targets, online, self.cfg.tau)
     ddpg.DDPGLearner._soft_update = soft
-cfg = dataclasses.replace(SECTION.config("HalfCheetah", "ddpg-ou", 5000, SECTION.options()), learning_starts=1000)
+cfg = dataclasses.replace(SECTION.config("HalfCheetah", "ddpg-ou", 5000, SECTION.options()),
+                          learning_starts=1000)
 t = SECTION.make_trainer("HalfCheetah", cfg, [0], torch.device("cpu"), SECTION.options())
 t.run(until=1500)
-s = time.perf_counter(); t.run(until=4500); dt = time.perf_counter() - s
+start = time.perf_counter()
+t.run(until=4500)
+dt = time.perf_counter() - start
 print(variant, round(3000 / dt, 1))
