@@ -11,7 +11,6 @@ on a cluster, put it on a shared filesystem (NFS, Lustre, a mounted bucket with 
 
 from __future__ import annotations
 
-import dataclasses
 import multiprocessing as mp
 import queue as queue_mod
 from collections.abc import Callable
@@ -69,8 +68,7 @@ def run_task(task: Task, wait_for_lock: bool, progress: Any = None) -> dict[str,
                         list(task.seeds), task.budget, task.steps, on_steps=on_steps,
                         options=task.options, checkpoint_every=task.checkpoint_every,
                         wait_for_lock=wait_for_lock, log=lambda msg: None, device=task.device)
-    fields = {f.name: getattr(task, f.name) for f in dataclasses.fields(task)}
-    return {"task": fields,
+    return {"task": dict(vars(task)),
             "outcomes": [(o.seed, o.status, o.last10) for o in outcomes]}
 
 

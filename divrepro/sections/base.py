@@ -137,13 +137,14 @@ class Section(Generic[Opts]):
         directories that hold another configuration."""
         opts = self.options(opts)
         together = len(seeds) if batch and self.batch_seeds else 1
+        planned = []
         for cell, method in cells:  # memory first: it needs no run directory
-            cfg = self.config(cell, method, self.resolve_steps(budget, cell, steps), opts)
+            cfg, paths, specs = self.paths_and_specs(runs_dir, cell, method, seeds, budget,
+                                                     steps, opts)
             self.check_memory(cell, cfg, together)
+            planned.append((paths, specs))
         runs.check_writable(runs_dir)
-        for cell, method in cells:
-            _, paths, specs = self.paths_and_specs(runs_dir, cell, method, seeds, budget,
-                                                   steps, opts)
+        for paths, specs in planned:
             for s in seeds:
                 runs.run_status(paths[s], specs[s])
 
