@@ -76,8 +76,9 @@ def main() -> None:
     for name, argv in RUNS.items():
         if (name not in args.only) if args.only else name in PORTABLE:
             continue
-        cmd = [sys.executable, "-m", "divrepro.cli.app", "--numerics", args.numerics, *argv,
-               "--runs-dir",
+        # native passes no flag, so the same command runs on code older than --numerics
+        mode = [] if args.numerics == "native" else ["--numerics", args.numerics]
+        cmd = [sys.executable, "-m", "divrepro.cli.app", *mode, *argv, "--runs-dir",
                str(args.out / name)]
         print("+", " ".join(cmd[1:]), flush=True)
         subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL)
