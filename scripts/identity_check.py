@@ -4,6 +4,7 @@ Run it on two versions of the code on the same CPU (results are bit-identical on
 numerics: README, "Reproducibility"); any line that differs is a change of behaviour.
 
     python scripts/identity_check.py OUT            # trains into OUT/, writes OUT/digests.json
+    python scripts/identity_check.py OUT --code WORKTREE   # with another commit's code
     python scripts/identity_check.py OUT --compare OTHER/digests.json
 
 Each digest is the sha256 of a run's progress.csv without its wall_time column, and the
@@ -71,8 +72,12 @@ def main() -> None:
     p.add_argument("--compare", type=Path, help="digests.json of the other version")
     p.add_argument("--only", action="append", help="run only these entries of RUNS")
     p.add_argument("--numerics", default="native", help="divrepro --numerics (native)")
+    p.add_argument("--code", type=Path, help="train with the divrepro of this checkout (a git "
+                   "worktree of another commit) instead of the installed one")
     args = p.parse_args()
     env = {**os.environ, "PYTHONHASHSEED": "0"}
+    if args.code:
+        env["PYTHONPATH"] = str(args.code.resolve())
     for name, argv in RUNS.items():
         if (name not in args.only) if args.only else name in PORTABLE:
             continue
