@@ -59,9 +59,10 @@ def clip_distance(distance: torch.Tensor, c: float | torch.Tensor) -> torch.Tens
     """Clip D to [-c, c] (Sec. 3.4). Where D is clipped, its gradient is zero.
 
     Shapes: any -> same; ``c`` a float or a tensor broadcastable to ``distance`` (one clip
-    constant per ensemble member: (E, 1) for (E, B) distances).
+    constant per ensemble member: (E, 1) for (E, B) distances). A tensor ``c`` is checked once
+    by its owner (core/diversity_term.DiversityTerm), not on every update.
     """
-    if bool((torch.as_tensor(c) <= 0).any()):
+    if not isinstance(c, torch.Tensor) and c <= 0:
         raise ValueError(f"clip constant c must be positive, got {c}")
     return distance.clamp(-c, c)
 
@@ -155,19 +156,24 @@ def scheduled_alpha(
     what it would be alone.
     """
     alpha = np.asarray(alpha, dtype=np.float64)
-    init = np.broadcast_to(np.asarray(alpha_init, dtype=np.float64), alpha.shape)
 
-    def eq8() -> np.ndarray:
-        return np.clip(distance_based_alpha(alpha, mean_distance, delta), alpha_min, alpha_max)
+    def init() -> np.ndarray:
+        return np.broadcast_to(np.asarray(alpha_init, dtype=np.float64), alpha.shape).copy()
+
+    def eq8() -> np.ndarray:  # np.clip's value, without its dispatch (the hot path)
+        return np.minimum(np.maximum(distance_based_alpha(alpha, mean_distance, delta),
+                                     alpha_min), alpha_max)
 
     def linear() -> np.ndarray:
         decay = np.broadcast_to(np.asarray(decay_steps), alpha.shape)
-        return np.asarray(linear_alpha(step, init, decay), dtype=np.float64)
+        return np.asarray(linear_alpha(step, init(), decay), dtype=np.float64)
 
+    if isinstance(rule, str):  # one rule for every member: only its branch (the hot path)
+        if rule not in ALPHA_RULES:
+            raise ValueError(f"rule must be one of {', '.join(ALPHA_RULES)}, got {[rule]}")
+        return {"distance": eq8, "linear": linear}.get(rule, init)()
     rules = np.broadcast_to(np.asarray(rule), alpha.shape)
-    unknown = ({rule} if isinstance(rule, str) else set(rules.tolist())) - set(ALPHA_RULES)
+    unknown = set(rules.tolist()) - set(ALPHA_RULES)
     if unknown:
         raise ValueError(f"rule must be one of {', '.join(ALPHA_RULES)}, got {sorted(unknown)}")
-    if isinstance(rule, str):  # one rule for every member: only its branch (the hot path)
-        return {"distance": eq8, "linear": linear}.get(rule, init.copy)()
-    return np.select([rules == "distance", rules == "linear"], [eq8(), linear()], init)
+    return np.select([rules == "distance", rules == "linear"], [eq8(), linear()], init())

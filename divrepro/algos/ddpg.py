@@ -17,11 +17,13 @@ import numpy as np
 import torch
 
 from divrepro.core import rng
+from divrepro.core.backward import backward
 from divrepro.core.config import DiversityConfig, MethodConfig, check_ranges
 from divrepro.core.diversity_term import DiversityTerm
+from divrepro.core.flat import FlatParams, soft_update
 from divrepro.core.members import member_configs
 from divrepro.core.nets import EnsembleMLP, seed_generators
-from divrepro.core.optim import SIMD_BLOCK, LeanAdam
+from divrepro.core.optim import LeanAdam
 from divrepro.diversity import action_mse
 
 METHODS = ("ddpg-ou", "ddpg-param", "ddpg-div-linear", "ddpg-div-dis")
@@ -120,27 +122,30 @@ class DDPGLearner:
         for net in (self.actor, self.actor_target, self.perturbed, self.critic,
                     self.critic_target):
             net.to(self.device)  # initialised on the CPU, so every device gets the same weights
-        # every member's elements take the fused kernel's vector body (optim.py), so a member
-        # updates as it would alone, whatever its batch mates
-        self.actor_opt = LeanAdam(list(self.actor.parameters()), lr=cfg.actor_lr,
-                                  min_block=SIMD_BLOCK)
+        # actor and critic (and their targets) live in one flat buffer each, every element in
+        # the fused kernels' vector body (core/flat.py): a member updates as it would alone,
+        # whatever its batch mates; Adam is one call per network, the soft update three
+        self.online = FlatParams([self.actor, self.critic])
+        self.target = FlatParams([self.actor_target, self.critic_target], grads=False)
+        self.actor_params = list(self.actor.parameters())
+        self.actor_opt = LeanAdam(self.actor_params, lr=cfg.actor_lr,
+                                  flat=self.online.segment(0))
         self.critic_opt = LeanAdam(list(self.critic.parameters()), lr=cfg.critic_lr,
-                                   min_block=SIMD_BLOCK)
+                                   flat=self.online.segment(1))
         self.term = DiversityTerm(self.members, self.device)
         self.param_sigma = np.full(self.n, cfg.param_sigma_init)
         self.param_distance = np.full(self.n, np.nan)  # perturbed vs plain actor (adaptation)
         self.updates = 0
-        # the soft update's (online, target) parameter lists, listed once: walking the modules
-        # every update cost a few percent of a lone seed's step (loading a state copies into
-        # these same tensors)
-        self._soft_pairs = [(list(net.parameters()), list(tgt.parameters())) for net, tgt in
-                            ((self.actor, self.actor_target), (self.critic, self.critic_target))]
+        self._ones = torch.ones(self.n, device=self.device)  # d(sum of members' losses)/d loss
 
+    # pi and q call the nets' forward directly: a module call's hook checks cost a few
+    # percent of a lone seed's update, and these nets have no hooks
     def pi(self, net: EnsembleMLP, obs: torch.Tensor) -> torch.Tensor:
-        return torch.tanh(net(obs)) * self.act_scale
+        a = torch.tanh(net.forward(obs))
+        return a if self.act_scale == 1.0 else a * self.act_scale  # x 1 is exact: one op less
 
     def q(self, net: EnsembleMLP, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
-        return net(torch.cat([obs, act], dim=-1)).squeeze(-1)
+        return net.forward(torch.cat([obs, act], dim=-1)).squeeze(-1)
 
     @torch.no_grad()
     def act(self, obs: np.ndarray, perturbed: bool) -> np.ndarray:
@@ -170,7 +175,7 @@ class DDPGLearner:
             y = batch["rewards"] + cfg.gamma * (1.0 - batch["terminated"]) * q_next
         loss_c = critic_loss(self.q(self.critic, batch["obs"], batch["actions"]), y)
         self.critic_opt.zero_grad()
-        loss_c.sum().backward()
+        backward(loss_c, self._ones)  # = loss_c.sum().backward(): members' losses summed
         self.critic_opt.step()
 
         pi = self.pi(self.actor, batch["obs"])
@@ -180,9 +185,10 @@ class DDPGLearner:
             loss_a = self.term.loss(loss_a, distance, pi, step, self.updates)
         self.updates += 1
         self.actor_opt.zero_grad()
-        loss_a.sum().backward()
+        # the actor's parameters only: the critic's gradients would be thrown away
+        backward(loss_a, self._ones, inputs=self.actor_params)
         self.actor_opt.step()
-        self._soft_update()
+        soft_update(self.target, self.online, cfg.tau)
 
     @torch.no_grad()
     def adapt_param_noise(self, obs: torch.Tensor) -> None:
@@ -190,13 +196,3 @@ class DDPGLearner:
         self.param_distance = d.cpu().numpy().astype(np.float64)
         self.param_sigma = adapt_param_sigma(self.param_sigma, self.param_distance,
                                              self.param_delta)
-
-    @torch.no_grad()
-    def _soft_update(self) -> None:
-        tau = self.cfg.tau
-        # theta' <- (1 - tau) theta' + tau theta as two products and a sum, each rounded once:
-        # lerp's vector body and scalar tail round differently, so with lerp a member's
-        # update would depend on where its weights sit in the stacked tensor
-        for online, targets in self._soft_pairs:
-            torch._foreach_mul_(targets, 1.0 - tau)
-            torch._foreach_add_(targets, torch._foreach_mul(online, tau))

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from divrepro.core import backward
 from divrepro.core.progress import DIAGNOSTIC_COLUMNS
 
 GRAD_EVERY = 10  # updates between two samples of the gradient share (it costs two backwards)
@@ -72,8 +73,8 @@ def gradient_share(td: torch.Tensor, div_term: torch.Tensor, q_all: torch.Tensor
     Measured where both terms meet, so it costs two small backward passes, not two through
     the network. The graph is kept for the update's own backward pass.
     """
-    g_td, = torch.autograd.grad(td.sum(), q_all, retain_graph=True)
-    g_div, = torch.autograd.grad(div_term.sum(), q_all, retain_graph=True)
+    g_td, = backward.grad(td, [q_all], retain_graph=True)
+    g_div, = backward.grad(div_term, [q_all], retain_graph=True)
     e = td.shape[0]  # one member may see an output without a member axis (A2C's (B, A))
     n_td, n_div = g_td.reshape(e, -1).norm(dim=1), g_div.reshape(e, -1).norm(dim=1)
     return n_div / (n_td + n_div).clamp_min(1e-30)

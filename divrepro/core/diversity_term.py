@@ -97,6 +97,8 @@ class DiversityTerm:
         self.n, self.grad_every, self.device = len(members), grad_every, torch.device(device)
         self.alpha = self.schedule.initial()
         self.last_distance = np.full(self.n, np.nan)  # E[D] of the last update, for Eq. (8)
+        if (self.schedule.clip_c <= 0).any():  # checked here once, not on every update
+            raise ValueError(f"clip constant c must be positive, got {self.schedule.clip_c}")
         self.clip_c = torch.tensor(self.schedule.clip_c, dtype=torch.float32,
                                    device=self.device).unsqueeze(1)  # (E, 1)
         self.window = DiversityWindow(self.n)
@@ -114,16 +116,19 @@ class DiversityTerm:
         clipped = clip_distance(distance, self.clip_c)
         weighted = clipped if weights is None else weights * clipped
         weighted = weighted.flatten(1)
-        term = alpha * weighted.mean(dim=-1)
         share = None
         if update % self.grad_every == 0:
+            term = alpha * weighted.mean(dim=-1)
             share = gradient_share(base_loss, term, output).cpu().numpy()
+        # E[D] and the clipped share (|D| > c: clamping moved it) in one reduction and one
+        # copy to the host (the update's hot path): (2, E)
         d = distance.detach().flatten(1)
-        self.last_distance = d.mean(dim=-1).cpu().numpy().astype(np.float64)
+        moved = (clipped.detach() != distance.detach()).flatten(1).to(d.dtype)
+        stats = torch.stack((d, moved)).mean(dim=-1).cpu().numpy()
+        self.last_distance = stats[0].astype(np.float64)
         sch = self.schedule
         self.window.add(self.last_distance, self.alpha <= sch.alpha_min,
-                        self.alpha >= sch.alpha_max,
-                        (d.abs() > self.clip_c).float().mean(-1).cpu().numpy(), share)
+                        self.alpha >= sch.alpha_max, stats[1], share)
         self.alpha = sch.next(self.alpha, self.last_distance, step)
         return diversity_loss(base_loss, weighted, alpha)
 

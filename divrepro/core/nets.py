@@ -29,14 +29,21 @@ class EnsembleLinear(nn.Module):
         return 0
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        if x.shape[0] == 1 and self.weight.shape[-1] == 1 and x.shape[1] > 1:
-            # A lone member's width-1 layer (DDPG's Q head) on a batch: torch gives it a
-            # matrix-vector kernel that rounds otherwise than the batched one of every
-            # ensemble, so it goes through a two-member batch whose second copy is dropped:
-            # a lone seed then trains exactly as its row of an ensemble.
-            two = (t.expand(2, -1, -1) for t in (self.bias, x, self.weight))
-            return torch.baddbmm(*two)[:1]
+        if self.weight.shape[-1] == 1:
+            return width_one(x, self.weight, self.bias)
         return torch.baddbmm(self.bias, x, self.weight)
+
+
+def width_one(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor) -> torch.Tensor:
+    """A width-1 layer (DDPG's Q head) as a product and a sum over the last axis:
+    x (E, B, in), weight (E, in, 1), bias (E, 1, 1) -> (E, B, 1).
+
+    Why not baddbmm: for a lone member torch picks a matrix-vector kernel that rounds
+    otherwise than the batched one of an ensemble. The sum over the last axis reduces each
+    row alone, forward and backward, so member k rounds the same for any E (and it is faster
+    than baddbmm at E > 1, and than the two-member batch this replaced at E = 1).
+    """
+    return (x * weight.transpose(1, 2)).sum(dim=-1, keepdim=True) + bias
 
 
 class EnsembleMLP(nn.Module):
@@ -63,6 +70,10 @@ class EnsembleMLP(nn.Module):
                 layers.append(EnsembleLinear(fan_in, fan_out, gens))
         self.layers = nn.ModuleList(layers)
         self.n_members = len(gens)
+        # a plain MLP's (weight, bias) pairs, listed once: its forward pass then makes no
+        # module calls and no attribute lookups, which cost about as much as the kernels of a
+        # 64-64 net (the same kernels as EnsembleLinear.forward, so the same bits)
+        self._plain = None if noisy else [(layer.weight, layer.bias) for layer in layers]
 
     @property
     def noise_dim(self) -> int:
@@ -78,6 +89,8 @@ class EnsembleMLP(nn.Module):
                 start += layer.noise_dim
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if self._plain is not None:
+            return self._plain_forward(x, self._plain)
         last = len(self.layers) - 1
         for i, layer in enumerate(self.layers):
             x = layer(x)
@@ -85,6 +98,21 @@ class EnsembleMLP(nn.Module):
                 if self.layer_norm:  # parameter-free, as noise must not be absorbed by gains
                     x = torch.nn.functional.layer_norm(x, x.shape[-1:])
                 x = torch.relu_(x)  # in place: the layer output is not kept for backward
+        return x
+
+
+    def _plain_forward(self, x: torch.Tensor,
+                       layers: list[tuple[torch.Tensor, torch.Tensor]]) -> torch.Tensor:
+        last, layer_norm = len(layers) - 1, self.layer_norm
+        for i, (weight, bias) in enumerate(layers):
+            if weight.shape[-1] == 1:
+                x = width_one(x, weight, bias)
+            else:
+                x = torch.baddbmm(bias, x, weight)
+            if i < last:
+                if layer_norm:
+                    x = torch.nn.functional.layer_norm(x, x.shape[-1:])
+                x = torch.relu_(x)
         return x
 
 

@@ -11,12 +11,16 @@ output bias is 20 floats for 5 seeds (seeds 0-3 in the vector body, seed 4 in th
 after a few dozen updates. Every tensor whose length is not a multiple of ``min_block`` floats
 is updated inside a zero-padded buffer of the next multiple, so every element of every member
 takes the vector body: member k of any ensemble updates exactly as it would alone.
+
+``flat``: parameters that are views of one flat buffer (core/flat.py) are updated by one
+kernel call on the buffer, with their moments views of two flat buffers of its shape. The
+buffer's layout already puts every element in the vector body, so the update is the padded
+path's, bit for bit, in one call instead of one per tensor plus the padding copies.
 """
 
 from __future__ import annotations
 
 import torch
-from torch.optim.adam import adam as _functional_adam
 
 # 16 floats: one AVX-512 vector, two AVX2 ones.
 SIMD_BLOCK = 16
@@ -26,9 +30,14 @@ class LeanAdam:
     """Adam (Kingma & Ba 2015) with betas (0.9, 0.999), on torch's fused kernel (CPU or CUDA)."""
 
     def __init__(self, params: list[torch.nn.Parameter], lr: float, eps: float = 1e-8,
-                 min_block: int = 1) -> None:
+                 min_block: int = 1,
+                 flat: tuple[torch.Tensor, torch.Tensor] | None = None) -> None:
         self.params = list(params)
         self.lr, self.eps = lr, eps
+        self.flat = flat
+        if flat is not None:
+            self._init_flat(*flat)
+            return
         # the padded length each parameter is updated in: the next multiple of min_block
         self.lengths = [-(-p.numel() // min_block) * min_block for p in self.params]
         self.small = [i for i, p in enumerate(self.params) if self.lengths[i] != p.numel()]
@@ -49,7 +58,26 @@ class LeanAdam:
                 self.exp_avg_sqs.append(torch.zeros_like(p))
         self.steps = [torch.zeros((), device=p.device) for p in self.params]
 
+    def _init_flat(self, data: torch.Tensor, grad: torch.Tensor) -> None:
+        """Moments as views of flat buffers laid out as ``data`` (1-D), whose views the
+        parameters are; one step count for all (listed once per parameter, as saved)."""
+        self.small, self.lengths = [], [p.numel() for p in self.params]
+        self._flat_avg, self._flat_sq = torch.zeros_like(data), torch.zeros_like(data)
+        base, size = data.data_ptr(), data.element_size()
+        self.exp_avgs, self.exp_avg_sqs = [], []
+        for p in self.params:
+            off = (p.data_ptr() - base) // size
+            if not 0 <= off <= data.numel() - p.numel():
+                raise ValueError("a parameter is not a view of the flat buffer")
+            self.exp_avgs.append(self._flat_avg[off : off + p.numel()].view_as(p))
+            self.exp_avg_sqs.append(self._flat_sq[off : off + p.numel()].view_as(p))
+        self._flat_step = torch.zeros((), device=data.device)
+        self.steps = [self._flat_step] * len(self.params)
+
     def zero_grad(self) -> None:
+        if self.flat is not None:
+            self.flat[1].zero_()
+            return
         for p in self.params:
             p.grad = None
 
@@ -62,6 +90,10 @@ class LeanAdam:
 
     @torch.no_grad()
     def step(self) -> None:
+        if self.flat is not None:
+            self._adam([self.flat[0]], [self.flat[1]], [self._flat_avg], [self._flat_sq],
+                       [self._flat_step])
+            return
         small = self.small
         if not small:
             params, grads = self.params, [p.grad for p in self.params]
@@ -73,13 +105,19 @@ class LeanAdam:
                 params[i], grads[i] = self._padded(i, params[i]), self._padded(i, grads[i])
             avgs = [self._avg_bufs.get(i, m) for i, m in enumerate(self.exp_avgs)]
             sqs = [self._sq_bufs.get(i, v) for i, v in enumerate(self.exp_avg_sqs)]
-        _functional_adam(
-            params, grads, avgs, sqs, [], self.steps, fused=True, amsgrad=False, beta1=0.9,
-            beta2=0.999, lr=self.lr, weight_decay=0.0, eps=self.eps, maximize=False,
-            has_complex=False,
-        )
+        self._adam(params, grads, avgs, sqs, self.steps)
         for i in small:  # copy the padded parameters back into the real tensors
             self.params[i].data.view(-1).copy_(params[i][: self.params[i].numel()])
+
+    def _adam(self, params: list[torch.Tensor], grads: list[torch.Tensor],
+              avgs: list[torch.Tensor], sqs: list[torch.Tensor],
+              steps: list[torch.Tensor]) -> None:
+        # torch.optim.adam._fused_adam's two kernels, without its regrouping by device and
+        # dtype (all ours share one): the same update, bit for bit
+        torch._foreach_add_(steps, 1)
+        torch._fused_adam_(params, grads, avgs, sqs, [], steps, amsgrad=False, lr=self.lr,
+                           beta1=0.9, beta2=0.999, weight_decay=0.0, eps=self.eps,
+                           maximize=False, grad_scale=None, found_inf=None)
 
     def state_dict(self) -> dict[str, list[torch.Tensor]]:
         return {"exp_avgs": self.exp_avgs, "exp_avg_sqs": self.exp_avg_sqs, "steps": self.steps}
