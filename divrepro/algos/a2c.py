@@ -15,6 +15,7 @@ diversity term's state (alpha, c, diagnostics) and the priors pi' are core/diver
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -22,7 +23,7 @@ import numpy as np
 import torch
 from torch.nn import functional as F
 
-from divrepro.algos.cnn import ActorCritic
+from divrepro.algos.cnn import ActorCritic, frozen_policy
 from divrepro.algos.icm import ICM
 from divrepro.core import rng
 from divrepro.core.config import DiversityConfig, MethodConfig, check_ranges
@@ -105,7 +106,7 @@ def a2c_loss(logits: torch.Tensor, values: torch.Tensor, actions: torch.Tensor,
     return pg - ent_coef * entropy + vf_coef * (adv ** 2).mean()
 
 
-def eq7_distances(logits: torch.Tensor, prior_logits: list[torch.Tensor],
+def eq7_distances(logits: torch.Tensor, prior_logits: Sequence[torch.Tensor] | torch.Tensor,
                   target: str = "soft") -> torch.Tensor:
     """Eq. (7)'s D for every prior: D_KL(pi(s) || pi'(s)), logits (B, A), n priors of (B, A)
     -> (n, B). ``target`` "argmax" replaces each pi' by a one-hot of its greedy action
@@ -145,6 +146,7 @@ class A2CLearner:
         self.priors = PriorPolicies(cfg.n_priors, cfg.performance_episodes, cfg.prior_mode)
         self.term = DiversityTerm([cfg], device)  # the common alpha of Eq. (7), by Eq. (8)
         self.updates = 0
+        self._frozen: dict[int, Callable[[torch.Tensor], torch.Tensor]] = {}  # prior_logits'
 
     def _t(self, x: np.ndarray) -> torch.Tensor:
         return torch.as_tensor(x, device=self.device)
@@ -176,8 +178,7 @@ class A2CLearner:
         loss = a2c_loss(logits, values, actions, self._t(returns.reshape(-1)), cfg.ent_coef,
                         cfg.vf_coef)
         if self.term.active and len(self.priors):  # Eq. (7) with Eq. (9)'s weights
-            with torch.no_grad(), amp:
-                prior_logits = [p(obs)[0].float() for p in self.priors.modules()]
+            prior_logits = self.prior_logits(obs)
             distance = eq7_distances(logits, prior_logits, cfg.prior_target)  # (n, B)
             w = torch.as_tensor(self.priors.weights(), dtype=distance.dtype,
                                 device=distance.device)[:, None]
@@ -190,6 +191,26 @@ class A2CLearner:
         self.updates += 1
         if self.term.active and self.updates % cfg.prior_every == 0:
             self.priors.freeze(self.model)
+
+    @torch.no_grad()
+    def prior_logits(self, obs: torch.Tensor) -> torch.Tensor:
+        """Every prior's logits on the rollout in one pass over the shared input: the frames
+        are preprocessed once (a sixth of a Nature-CNN forward pass), then each prior runs
+        its own torso and policy head (no value head): (n, B, A), float32.
+
+        On the CPU at fp32 each prior runs as a frozen TorchScript graph (built once per
+        prior): the same kernels and bits as the eager pass (tested), about a fifth faster,
+        as its weights are constants. Why not one grouped convolution for all priors: at a
+        rollout of 80 frames the convolutions are compute-bound (about 60 GFLOP/s of one
+        EPYC core), and oneDNN's grouped kernels ran the five priors slower than five plain
+        passes (REPRODUCE.md, Atari throughput)."""
+        priors = self.priors.modules()
+        with autocast(self.device, self.cfg.precision):
+            x = self.model.torso.preprocess(obs)
+            if self.device.type != "cpu" or self.cfg.precision != "fp32":
+                return torch.stack([p.policy_logits(x).float() for p in priors])
+        self._frozen = {id(p): self._frozen.get(id(p)) or frozen_policy(p, x) for p in priors}
+        return torch.stack([self._frozen[id(p)](x) for p in priors])
 
     def state(self) -> dict[str, Any]:
         st = {"model": self.model.state_dict(), "opt": self.opt.state_dict(),

@@ -4,6 +4,8 @@ CartPole's), and the Q and actor-critic heads (NoisyLinear ones from core/noisy.
 from __future__ import annotations
 
 import math
+import warnings
+from collections.abc import Callable
 
 import torch
 from torch import nn
@@ -31,10 +33,20 @@ class NatureCNN(nn.Module):
         self.convs.to(memory_format=torch.channels_last)
         self.out_features = 64 * 7 * 7
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        # reorder the uint8 frames (a quarter of the bytes), then scale: the same values
-        x = x.contiguous(memory_format=torch.channels_last).float() / 255.0
+    @staticmethod
+    def preprocess(obs: torch.Tensor) -> torch.Tensor:
+        """uint8 frames (B, stack, 84, 84) -> float32 in [0, 1], channels-last."""
+        # reorder the uint8 frames (a quarter of the bytes), then scale: the same values;
+        # in place when .float() made a copy (a third faster than a new tensor)
+        x = obs.contiguous(memory_format=torch.channels_last)
+        return x.float().div_(255.0) if x.dtype != torch.float32 else x / 255.0
+
+    def features(self, x: torch.Tensor) -> torch.Tensor:
+        """Preprocessed frames -> (B, 3136)."""
         return self.convs(x).flatten(1)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.features(self.preprocess(obs))
 
 
 class MLPTorso(nn.Module):
@@ -45,8 +57,15 @@ class MLPTorso(nn.Module):
         self.body = nn.Sequential(nn.Flatten(), nn.Linear(obs_dim, hidden), nn.Tanh())
         self.out_features = hidden
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.body(x.float())
+    @staticmethod
+    def preprocess(obs: torch.Tensor) -> torch.Tensor:
+        return obs.float()
+
+    def features(self, x: torch.Tensor) -> torch.Tensor:
+        return self.body(x)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.features(self.preprocess(obs))
 
 
 def make_torso(obs_shape: tuple[int, ...]) -> nn.Module:
@@ -84,3 +103,35 @@ class ActorCritic(nn.Module):
     def forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         h = F.relu(self.fc(self.torso(obs)))
         return float32_head(self.pi, h), float32_head(self.v, h).squeeze(-1)
+
+    def policy_logits(self, x: torch.Tensor) -> torch.Tensor:
+        """The policy's logits from preprocessed observations (``torso.preprocess``), without
+        the value head: what a prior policy pi' of Eq. (7) is asked for."""
+        return float32_head(self.pi, F.relu(self.fc(self.torso.features(x))))
+
+
+class _PolicyLogits(nn.Module):
+    def __init__(self, model: ActorCritic) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.model.policy_logits(x)
+
+
+def frozen_policy(model: ActorCritic, example: torch.Tensor
+                  ) -> Callable[[torch.Tensor], torch.Tensor]:
+    """``model.policy_logits`` as a frozen TorchScript graph, for a policy that no longer
+    trains (Div-A2C's priors): weights become constants, the kernels stay the eager ones
+    (the same logits, bit for bit), at about four fifths of the eager pass's time on the CPU.
+    ``example``: preprocessed observations of the shape it will see (any batch size).
+
+    TorchScript is deprecated but whole in torch 2.13 (the pinned version); where tracing
+    fails the eager method is returned, which gives the same logits more slowly."""
+    try:
+        with torch.no_grad(), warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            traced = torch.jit.trace(_PolicyLogits(model).eval(), example, check_trace=False)
+            return torch.jit.freeze(traced)
+    except (RuntimeError, AttributeError):
+        return model.policy_logits

@@ -31,7 +31,7 @@ from divrepro.algos.icm import ICM
 from divrepro.core.config import DiversityConfig, MethodConfig, check_ranges
 from divrepro.core.diversity_term import DiversityTerm
 from divrepro.core.members import member_configs
-from divrepro.core.optim import SIMD_BLOCK, LeanAdam
+from divrepro.core.optim import SIMD_BLOCK, member_adam
 from divrepro.core.precision import autocast, check_precision
 from divrepro.diversity import softmax_policy_kl
 
@@ -50,6 +50,8 @@ class DQNConfig(MethodConfig):
     methods = METHODS
     diversity_rules = {"div-dqn": "distance", "div-dqn-dis": "distance",
                        "div-dqn-linear": "linear"}
+    # one network and loop: DQN members are Div-DQN members at alpha 0 (core/members.py)
+    ensemble_methods = (("dqn", "div-dqn", "div-dqn-dis", "div-dqn-linear"),)
 
     method: str = "dqn"
     total_steps: int = 100_000
@@ -165,9 +167,11 @@ class DQNLearner:
         self.target = make_net().to(self.device)
         self.target.load_state_dict(self.online.state_dict())
         self.target.requires_grad_(False)
-        # an ensemble's small tensors go through the fused kernel's vector body (optim.py)
-        self.optimizer = LeanAdam(list(self.online.parameters()), lr=cfg.lr, eps=cfg.adam_eps,
-                                  min_block=SIMD_BLOCK if ensemble else 1)
+        # an ensemble's small tensors go through the fused kernel's vector body (optim.py);
+        # members may have learning rates of their own (core/members.py)
+        self.optimizer = member_adam(list(self.online.parameters()),
+                                     [m.lr for m in self.members], eps=cfg.adam_eps,
+                                     min_block=SIMD_BLOCK if ensemble else 1)
         # built after the Q-networks: they draw their initial weights first
         self.icm = make_icm().to(self.device) if make_icm is not None else None
         self.icm_opt = (torch.optim.Adam(self.icm.parameters(), lr=cfg.lr)

@@ -21,6 +21,7 @@ from divrepro.cli.common import (
     gridworld_selection,
     named_selection,
     train_cells,
+    train_groups,
 )
 from divrepro.cli.gap import gap
 from divrepro.cli.options import (
@@ -89,24 +90,38 @@ def gridworld(
     cells: SimpleNamespace,
     run: SimpleNamespace,
     batch: Annotated[bool, typer.Option(
-        help="Train the seeds of a cell together as one ensemble.")] = True,
+        help="Train as ensembles: the seeds of both grids of a size, DQN and Div-DQN "
+             "together (Noisy-DQN beside them), each member equal to its solo run.")] = True,
 ) -> None:
     """Table 1 / Fig. 2: DQN, Noisy-DQN and Div-DQN on the huge gridworld (Sec. 4.2)."""
     from divrepro.paper import TABLE1
-    from divrepro.sections.base import run_cell
+    from divrepro.sections.base import plan_members, run_cell, run_members
     from divrepro.sections.gridworld import SECTION, parse_cell
 
     check_checkpoint_every(run.checkpoint_every)
     names, methods, seed_list, opts = gridworld_selection(cells, run, batch)
+    pairs = [(c, m) for c in names for m in methods]
+    per_seed = lambda c: SECTION.resolve_steps(run.budget, c, run.steps)  # noqa: E731
 
-    def train(c: str, m: str, on_steps: Callable[[int], None],
-              log: Callable[[str], None]) -> list[SeedOutcome]:
-        return run_cell(SECTION, run.runs_dir, c, m, seed_list, run.budget, run.steps,
-                        options=opts, batch=batch, on_steps=on_steps,
-                        checkpoint_every=run.checkpoint_every, log=log)
+    if batch:  # the cells of one size and the methods of one network: one ensemble each
+        def train_members(members: list[tuple[str, str, int]], on_steps: Callable[[int], None],
+                          log: Callable[[str], None]) -> list[tuple[str, str, SeedOutcome]]:
+            return run_members(SECTION, run.runs_dir, members, run.budget, run.steps,
+                               options=opts, on_steps=on_steps,
+                               checkpoint_every=run.checkpoint_every, log=log)
 
-    done = train_cells([(c, m) for c in names for m in methods], len(seed_list),
-                       lambda c: SECTION.resolve_steps(run.budget, c, run.steps), train)
+        groups = plan_members(SECTION, pairs, seed_list, run.budget, run.steps, opts)
+        trained = dict(((c, m), out) for c, m, out in train_groups(groups, per_seed,
+                                                                   train_members))
+        done = [(c, m, trained[(c, m)]) for c, m in pairs]
+    else:
+        def train(c: str, m: str, on_steps: Callable[[int], None],
+                  log: Callable[[str], None]) -> list[SeedOutcome]:
+            return run_cell(SECTION, run.runs_dir, c, m, seed_list, run.budget, run.steps,
+                            options=opts, batch=batch, on_steps=on_steps,
+                            checkpoint_every=run.checkpoint_every, log=log)
+
+        done = train_cells(pairs, len(seed_list), per_seed, train)
     results = [(*parse_cell(c), m, out) for c, m, out in done]
 
     from divrepro.envs.gridworld import default_max_steps

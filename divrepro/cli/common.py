@@ -102,6 +102,37 @@ def train_cells(cells: list[tuple[str, str]], n_seeds: int, per_seed: Callable[[
     return results
 
 
+TrainMembers = Callable[[list[tuple[str, str, int]], Callable[[int], None],
+                         Callable[[str], None]], list[tuple[str, str, SeedOutcome]]]
+
+
+def train_groups(groups: list[list[tuple[str, str, int]]], per_seed: Callable[[str], int],
+                 train: TrainMembers) -> list[tuple[str, str, list[SeedOutcome]]]:
+    """Train ensembles of (cell, method, seed) members (sections/base.plan_members) one after
+    another under one progress display; return each (cell, method)'s outcomes in seed order,
+    in the order the groups first name them. ``train(members, on_steps, log)`` runs one."""
+    out: dict[tuple[str, str], list[SeedOutcome]] = {}
+    with make_progress() as progress:
+        for members in groups:
+            cells = "+".join(dict.fromkeys(c for c, _, _ in members))
+            methods = "+".join(dict.fromkeys(m for _, m, _ in members))
+            total = sum(per_seed(c) for c, _, _ in members)
+            bar = progress.add_task(f"{cells} {methods}", total=total)
+            try:
+                done = train(members, lambda k, bar=bar: progress.advance(bar, k),
+                             lambda msg: progress.console.print(f"divrepro: {msg}"))
+            except KeyboardInterrupt as err:
+                raise Interrupted(f"{cells} {methods}: {err or 'stopped'}; "
+                                  "run the same command again to resume") from None
+            progress.update(bar, completed=total)
+            for cell, m, o in done:
+                out.setdefault((cell, m), []).append(o)
+                if o.status == "skipped":
+                    progress.console.print(f"{cell} {m}: seed {o.seed} already finished, "
+                                           "skipped")
+    return [(c, m, sorted(o, key=lambda x: x.seed)) for (c, m), o in out.items()]
+
+
 def resolve_seeds(seeds: int | None, seed: list[int] | None, default: int) -> list[int]:
     """--seeds N (seeds 0..N-1) or the --seed values, each in 0..core/rng.MAX_SEED."""
     from divrepro.core.rng import MAX_SEED

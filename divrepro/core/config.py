@@ -61,11 +61,20 @@ class MethodConfig:
 
     methods: ClassVar[tuple[str, ...]] = ()
     diversity_rules: ClassVar[dict[str, str]] = {}
+    # methods that may train as members of one ensemble (core/members.py): the same network
+    # and loop, differing only in member settings; every other method trains with its own
+    ensemble_methods: ClassVar[tuple[tuple[str, ...], ...]] = ()
 
     def __post_init__(self) -> None:
         method = self.method  # type: ignore[attr-defined]
         if method not in self.methods:
             raise ValueError(f"unknown method {method!r}; choose from {', '.join(self.methods)}")
+
+    @property
+    def member_kind(self) -> str:
+        """The methods this one may share an ensemble with, as one name."""
+        method = self.method  # type: ignore[attr-defined]
+        return next(("+".join(g) for g in self.ensemble_methods if method in g), method)
 
     @property
     def diversity(self) -> str | None:

@@ -58,10 +58,9 @@ class AlphaSchedule:
         def col(get: Any, dtype: Any = np.float64) -> np.ndarray:
             return np.array([get(c) for c in cfgs], dtype=dtype)
 
-        on = cfgs[0].diversity is not None
         return cls(
             rule=col(lambda c: c.diversity or "fixed", object),
-            alpha_init=col(lambda c: c.div.alpha_init if on else 0.0),
+            alpha_init=col(lambda c: 0.0 if c.diversity is None else c.div.alpha_init),
             alpha_min=col(lambda c: c.div.alpha_min), alpha_max=col(lambda c: c.div.alpha_max),
             delta=col(lambda c: c.div.delta), clip_c=col(lambda c: c.div.clip_c),
             decay_steps=col(lambda c: int(c.div.decay_fraction * c.total_steps), np.int64))
@@ -86,13 +85,15 @@ class DiversityTerm:
     """alpha E[w clip(D, c)] for E members: its alpha state, rule, clip and diagnostics.
 
     ``members``: one config per member (they may differ in their ``div`` settings,
-    core/members.py). ``active`` is False for a baseline: then nothing here runs and the
-    logs carry no alpha.
+    core/members.py). ``active`` is False when every member is a baseline: then nothing here
+    runs. A baseline member of an active term (DQN beside Div-DQN) has alpha 0 throughout,
+    so ``L - 0 E[clip D]`` is its loss L exactly, and its logs carry no alpha.
     """
 
     def __init__(self, members: Sequence[Any], device: torch.device | str = "cpu",
                  grad_every: int = GRAD_EVERY) -> None:
-        self.active = members[0].diversity is not None
+        self.on = np.array([m.diversity is not None for m in members])  # (E,) bool
+        self.active = bool(self.on.any())
         self.schedule = AlphaSchedule.of(members)
         self.n, self.grad_every, self.device = len(members), grad_every, torch.device(device)
         self.alpha = self.schedule.initial()
@@ -135,7 +136,9 @@ class DiversityTerm:
     def log_columns(self, k: int) -> dict[str, Any]:
         """Member k's progress columns: alpha, distance and its window's diagnostics (closing
         the window); alpha and distance None for a baseline."""
-        if not self.active:
+        if not self.on[k]:
+            if self.active:
+                self.window.pop(k)  # restart the window all the same
             return {"alpha": None, "distance": None}
         return {"alpha": float(self.alpha[k]), "distance": float(self.last_distance[k]),
                 **self.window.pop(k)}

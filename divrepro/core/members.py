@@ -1,17 +1,19 @@
 """Ensemble members with settings of their own: a hyperparameter grid trained as one ensemble.
 
-The E members of one DQN or DDPG ensemble share the network shape, the replay's shape, the
-optimisers' learning rates and every loop constant. Each member may set on its own the fields
-in :data:`MEMBER_FIELDS`: every :class:`DiversityConfig` field (rule, alpha_0, bounds, delta,
-c); for DQN the epsilon schedule and Noisy-DQN's sigma_0; for DDPG the OU noise's sigma and
-parameter noise's target distance. Every per-member quantity
-is computed elementwise, so a member trains exactly as it would alone
+The E members of one DQN or DDPG ensemble share the network shape, the replay's shape and
+every loop constant. Each member may set on its own the fields in :data:`MEMBER_FIELDS`:
+every :class:`DiversityConfig` field (rule, alpha_0, bounds, delta, c); for DQN the epsilon
+schedule, Noisy-DQN's sigma_0 and the learning rate; for DDPG the OU noise's sigma and
+parameter noise's target distance. DQN and Div-DQN may share an ensemble (the config's
+``ensemble_methods``): a DQN member is a diversity member whose alpha is 0 throughout, which
+leaves its loss and gradients bit for bit the baseline's. Every per-member quantity is
+computed elementwise, so a member trains exactly as it would alone
 (tests/core/test_members.py). The diversity settings become (E,) arrays in
-core/diversity_term.AlphaSchedule, the epsilon schedule in algos/dqn_trainer.py.
+core/diversity_term.AlphaSchedule, the epsilon schedule in algos/dqn_trainer.py, the learning
+rates optim.MemberAdam's runs of members.
 
-Why the learning rate is shared: torch's fused Adam kernel takes one learning rate, and
-scaling each member's step afterwards would round differently from the solo run. A grid over
-learning rates is one ensemble per rate (``divrepro tune`` groups them so).
+DDPG's learning rates stay shared: its flat buffers (core/flat.py) update all members in one
+fused call, which takes one rate.
 """
 
 from __future__ import annotations
@@ -20,13 +22,14 @@ import dataclasses
 from typing import Any
 
 MEMBER_FIELDS = ("eps_start", "eps_final", "exploration_fraction", "noisy_sigma0", "div",
-                 "ou_sigma", "param_delta")  # the last two: DDPG's (algos/ddpg.py)
+                 "lr", "ou_sigma", "param_delta")  # the last two: DDPG's (algos/ddpg.py)
 
 
 def ensemble_key(cfg: Any) -> tuple[tuple[str, str], ...]:
-    """The fields members of one ensemble must share, as a hashable key."""
-    return tuple((f.name, repr(getattr(cfg, f.name))) for f in dataclasses.fields(cfg)
-                 if f.name not in MEMBER_FIELDS)
+    """The fields members of one ensemble must share, as a hashable key; ``method`` stands
+    for the methods it may share an ensemble with (MethodConfig.ensemble_methods)."""
+    return tuple((f.name, cfg.member_kind if f.name == "method" else repr(getattr(cfg, f.name)))
+                 for f in dataclasses.fields(cfg) if f.name not in MEMBER_FIELDS)
 
 
 def check_members(cfgs: list[Any]) -> None:

@@ -126,3 +126,78 @@ class LeanAdam:
         for name in ("exp_avgs", "exp_avg_sqs", "steps"):
             for dst, src in zip(getattr(self, name), state[name], strict=True):
                 dst.copy_(src)
+
+
+class MemberAdam:
+    """LeanAdam for an ensemble whose members have learning rates of their own.
+
+    ``lrs``: one rate per member (the first axis of every parameter). Each run of adjacent
+    members at one rate is one fused call on the parameters' rows of those members (order
+    members by rate for the fewest calls); a row block whose length is not a multiple of
+    ``min_block`` floats goes through a zero-padded copy, so every element takes the vector
+    body and a member updates exactly as it would alone (LeanAdam's ensemble path). The API
+    is LeanAdam's.
+    """
+
+    def __init__(self, params: list[torch.nn.Parameter], lrs: list[float], eps: float = 1e-8,
+                 min_block: int = SIMD_BLOCK) -> None:
+        self.params, self.eps, self.min_block = list(params), eps, min_block
+        if any(p.shape[0] != len(lrs) for p in self.params):
+            raise ValueError(f"{len(lrs)} learning rates for parameters of "
+                             f"{sorted({p.shape[0] for p in self.params})} members")
+        self.groups: list[tuple[int, int, float]] = []  # [k0, k1) members at one rate
+        for k, lr in enumerate(lrs):
+            if self.groups and self.groups[-1][2] == lr:
+                self.groups[-1] = (self.groups[-1][0], k + 1, lr)
+            else:
+                self.groups.append((k, k + 1, lr))
+        self.exp_avgs = [torch.zeros_like(p) for p in self.params]
+        self.exp_avg_sqs = [torch.zeros_like(p) for p in self.params]
+        self._group_steps = [[torch.zeros((), device=p.device) for p in self.params]
+                             for _ in self.groups]
+        self.steps = self._group_steps[0]  # every group counts the same steps
+
+    def zero_grad(self) -> None:
+        for p in self.params:
+            p.grad = None
+
+    def _rows(self, t: torch.Tensor, k0: int, k1: int) -> torch.Tensor:
+        rows = t[k0:k1].reshape(-1)
+        pad = -rows.numel() % self.min_block
+        return rows if pad == 0 else torch.cat([rows, rows.new_zeros(pad)])
+
+    @torch.no_grad()
+    def step(self) -> None:
+        for (k0, k1, lr), steps in zip(self.groups, self._group_steps):
+            tensors = [[self._rows(t, k0, k1) for t in ts] for ts in (
+                [p.data for p in self.params], [p.grad for p in self.params],
+                self.exp_avgs, self.exp_avg_sqs)]
+            torch._foreach_add_(steps, 1)
+            torch._fused_adam_(*tensors, [], steps, amsgrad=False, lr=lr, beta1=0.9,
+                               beta2=0.999, weight_decay=0.0, eps=self.eps, maximize=False,
+                               grad_scale=None, found_inf=None)
+            for dsts, srcs in zip(([p.data for p in self.params], self.exp_avgs,
+                                   self.exp_avg_sqs), (tensors[0], tensors[2], tensors[3])):
+                for dst, src in zip(dsts, srcs):
+                    rows = dst[k0:k1]
+                    if src.data_ptr() != rows.data_ptr():  # a padded copy: write it back
+                        rows.view(-1).copy_(src[: rows.numel()])
+
+    def state_dict(self) -> dict[str, list[torch.Tensor]]:
+        return {"exp_avgs": self.exp_avgs, "exp_avg_sqs": self.exp_avg_sqs, "steps": self.steps}
+
+    def load_state_dict(self, state: dict[str, list[torch.Tensor]]) -> None:
+        for name in ("exp_avgs", "exp_avg_sqs"):
+            for dst, src in zip(getattr(self, name), state[name], strict=True):
+                dst.copy_(src)
+        for steps in self._group_steps:
+            for dst, src in zip(steps, state["steps"], strict=True):
+                dst.copy_(src)
+
+
+def member_adam(params: list[torch.nn.Parameter], lrs: list[float], eps: float,
+                min_block: int) -> LeanAdam | MemberAdam:
+    """LeanAdam when the members share one learning rate, else MemberAdam."""
+    if len(set(lrs)) == 1:
+        return LeanAdam(params, lr=lrs[0], eps=eps, min_block=min_block)
+    return MemberAdam(params, lrs, eps=eps, min_block=min_block)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -161,15 +162,29 @@ class VecGridworld:
     (:func:`grid_bytes`). ``timeout_terminal`` reports the time limit as termination rather than
     truncation, as OpenAI Baselines (2018) saw time-outs, so a learner does not bootstrap past
     it.
+
+    ``reward``: one layout (sparse or deceptive) for every env, or one per env, so that the
+    sparse and deceptive cells of one size train as members of one ensemble; an env steps the
+    same either way (its reward is read from its own layout).
     """
 
-    def __init__(self, n: int, size: int, reward: str, max_steps: int | None = None,
-                 goal: tuple[int, int] | None = None, timeout_terminal: bool = False) -> None:
+    def __init__(self, n: int, size: int, reward: str | Sequence[str],
+                 max_steps: int | None = None, goal: tuple[int, int] | None = None,
+                 timeout_terminal: bool = False) -> None:
         self.n, self.size, self.reward = n, size, reward
         self.max_steps = max_steps if max_steps is not None else default_max_steps(size)
         if self.max_steps < 1:
             raise ValueError(f"max_steps must be at least 1, got {self.max_steps}")
-        self.cell_kind = cell_kinds(size, reward, goal)
+        if isinstance(reward, str):
+            self.cell_kind = cell_kinds(size, reward, goal)
+            self._layout = None
+        else:
+            if len(reward) != n:
+                raise ValueError(f"{len(reward)} reward layouts for {n} envs")
+            names = sorted(set(reward))
+            self._kinds = np.stack([cell_kinds(size, r, goal) for r in names])  # (L, S, S)
+            self._layout = np.array([names.index(r) for r in reward])  # (n,)
+            self.cell_kind = self._kinds[0] if len(names) == 1 else None
         self.timeout_terminal = timeout_terminal
         self.pos = np.zeros((n, 2), dtype=np.int64)
         self.t = np.zeros(n, dtype=np.int64)
@@ -178,7 +193,9 @@ class VecGridworld:
 
     @property
     def rewards(self) -> np.ndarray:
-        """The (size, size) float64 reward of entering each cell."""
+        """The (size, size) float64 reward of entering each cell (one layout for all envs)."""
+        if self.cell_kind is None:
+            raise ValueError("the envs have layouts of their own")
         return KIND_REWARD[self.cell_kind]
 
     def state(self) -> dict[str, Any]:
@@ -205,7 +222,10 @@ class VecGridworld:
         state (for the replay), ``obs`` the state the agent acts from next (reset where done).
         """
         nxt = np.clip(self.pos + MOVES[actions], 0, self.size - 1)
-        reward = KIND_REWARD[self.cell_kind[nxt[:, 0], nxt[:, 1]]]
+        if self._layout is None:
+            reward = KIND_REWARD[self.cell_kind[nxt[:, 0], nxt[:, 1]]]
+        else:
+            reward = KIND_REWARD[self._kinds[self._layout, nxt[:, 0], nxt[:, 1]]]
         self.t += 1
         terminated = reward != 0.0
         truncated = ~terminated & (self.t >= self.max_steps)

@@ -80,10 +80,17 @@ class Section(Generic[Opts]):
         raise NotImplementedError
 
     def make_trainer(self, cell: str, cfg: Any, seeds: list[int], device: torch.device,
-                     opts: Opts, members: list[Any] | None = None) -> Trainer:
+                     opts: Opts, members: list[Any] | None = None,
+                     member_cells: list[str] | None = None) -> Trainer:
         """The cell's trainer; ``members``: one config per seed when they differ (a tuning
-        grid, core/members.py), where the section's learner allows it."""
+        grid, core/members.py), where the section's learner allows it; ``member_cells``: one
+        cell per seed when they differ (cells of one :meth:`merge_key`)."""
         raise NotImplementedError
+
+    def merge_key(self, cell: str) -> str:
+        """Cells of one key may train as members of one ensemble (:func:`run_members`): by
+        default each cell only with itself."""
+        return cell
 
     def check_cell(self, cell: str) -> None:
         """Raise UserError for a cell this section does not have."""
@@ -153,14 +160,16 @@ def train_group(
     section: Section[Opts], cell: str, cfg: Any, seeds: list[int], paths: list[Path],
     specs: list[dict[str, Any]], device: torch.device, opts: Opts, label: str,
     checkpoint_every: int, on_steps: Callable[[int], None] | None, log: Callable[[str], None],
-    members: list[Any] | None = None,
+    members: list[Any] | None = None, member_cells: list[str] | None = None,
 ) -> Trainer:
     """Train one group of runs whose locks the caller holds as one trainer (``members``: one
-    config per run when they differ, a tuning grid's points), resuming from their common
+    config per run when they differ, a tuning grid's points or several methods;
+    ``member_cells``: one cell per run when they differ), resuming from their common
     checkpoint, then write their run directories. Returns the closed trainer (its rows)."""
     if device.type == "cpu":
         torch.set_num_threads(1)
-    trainer = section.make_trainer(cell, cfg, seeds, device, opts, members=members)
+    extra = {} if member_cells is None else {"member_cells": member_cells}
+    trainer = section.make_trainer(cell, cfg, seeds, device, opts, members=members, **extra)
     train_resumable(trainer, paths, specs, label, checkpoint_every, on_steps, log)
     finish_runs(trainer, paths, cfg.total_steps, len(seeds),
                 extra=lambda k, path: section.write_extras(trainer, k, path))
@@ -201,3 +210,69 @@ def run_cell(
                 for k, s in enumerate(mine)]
 
     return run_seeds(seeds, paths, specs, train, batch=use_batch, wait_for_lock=wait_for_lock)
+
+
+def plan_members(section: Section[Opts], pairs: list[tuple[str, str]], seeds: list[int],
+                 budget: str, steps: int | None, opts: Opts | None = None
+                 ) -> list[list[tuple[str, str, int]]]:
+    """(cell, method) pairs and their seeds as ensembles of :func:`run_members`: one per
+    merge key of the cells (:meth:`Section.merge_key`) and kind of method (the configs'
+    ``member_kind``), members ordered by learning rate, then as the pairs are given."""
+    opts = section.options(opts)
+    groups: dict[tuple[str, str], list[tuple[float, int, tuple[str, str, int]]]] = {}
+    for i, (cell, method) in enumerate(pairs):
+        cfg = section.config(cell, method, section.resolve_steps(budget, cell, steps), opts)
+        key = (section.merge_key(cell), cfg.member_kind)
+        groups.setdefault(key, []).extend(
+            (getattr(cfg, "lr", 0.0), i, (cell, method, s)) for s in seeds)
+    return [[m for _, _, m in sorted(g, key=lambda t: (t[0], t[1]))] for g in groups.values()]
+
+
+def run_members(
+    section: Section[Opts], runs_dir: Path, members: list[tuple[str, str, int]], budget: str,
+    steps: int | None = None, *, options: Opts | None = None,
+    on_steps: Callable[[int], None] | None = None, checkpoint_every: int | None = None,
+    wait_for_lock: bool = True, log: Callable[[str], None] = _stderr, device: str = "cpu",
+) -> list[tuple[str, str, SeedOutcome]]:
+    """Train (cell, method, seed) runs of several cells and methods as members of one
+    ensemble, each exactly its solo run (core/members.py), and write their run directories
+    as :func:`run_cell` would. The cells must share a :meth:`Section.merge_key` and the
+    methods an ensemble (their configs' ``ensemble_methods``); ValueError otherwise.
+
+    Why: on the 2-core machine an ensemble runs many times more member-steps a second than
+    one seed (REPRODUCE.md, gridworld throughput), so Table 1's cells of one size train
+    fastest as one or two ensembles. Members are trained in the order given (order them by
+    learning rate: each run of one rate is one Adam call). Returns (cell, method, outcome)
+    in that order; finished runs are skipped, partial ones resume from a checkpoint they
+    share (else from scratch), locked ones are waited for or reported busy."""
+    from divrepro.core.device import resolve_device
+    from divrepro.core.members import check_members
+
+    opts = section.options(options)
+    dev = resolve_device(device)
+    every = checkpoint_every or section.checkpoint_every
+    if len({section.merge_key(c) for c, _, _ in members}) != 1:
+        raise ValueError(f"cells {sorted({c for c, _, _ in members})} cannot share an ensemble")
+    cfgs, paths, specs = {}, {}, {}
+    for key, (cell, method, seed) in enumerate(members):
+        section.check_cell(cell)
+        cfg, p, sp = section.paths_and_specs(runs_dir, cell, method, [seed], budget, steps, opts)
+        cfgs[key], paths[key], specs[key] = cfg, p[seed], sp[seed]
+    check_members(list(cfgs.values()))
+    section.check_memory(members[0][0], cfgs[0], len(members))
+
+    def train(mine: list[int]) -> list[SeedOutcome]:
+        group = [members[k] for k in mine]
+        label = (f"{'+'.join(sorted({c for c, _, _ in group}))} "
+                 f"{'+'.join(sorted({m for _, m, _ in group}))}: {len(group)} members")
+        trainer = train_group(section, group[0][0], cfgs[mine[0]], [s for _, _, s in group],
+                              [paths[k] for k in mine], [specs[k] for k in mine], dev, opts,
+                              label, every, on_steps, log, members=[cfgs[k] for k in mine],
+                              member_cells=[c for c, _, _ in group])
+        return [SeedOutcome(k, "trained", runs.last_ten_average(trainer.rows[i]), paths[k])
+                for i, k in enumerate(mine)]
+
+    done = run_seeds(list(range(len(members))), paths, specs, train, batch=True,
+                     wait_for_lock=wait_for_lock)
+    return [(members[o.seed][0], members[o.seed][1],
+             SeedOutcome(members[o.seed][2], o.status, o.last10, o.path)) for o in done]

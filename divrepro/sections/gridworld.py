@@ -148,14 +148,25 @@ class Gridworld(Section[GridworldOptions]):
 
     def make_trainer(self, cell: str, cfg: DQNConfig, seeds: list[int],
                      device: torch.device, opts: GridworldOptions,
-                     members: list[DQNConfig] | None = None) -> Trainer:
-        """``members``: one config per seed when they differ (a tuning grid, core/members.py);
-        ``opts`` may change the env (envs/gridworld.py)."""
+                     members: list[DQNConfig] | None = None,
+                     member_cells: list[str] | None = None) -> Trainer:
+        """``members``: one config per seed when they differ (a tuning grid or DQN beside
+        Div-DQN, core/members.py); ``member_cells``: each seed's cell (the sparse and
+        deceptive grids of one size); ``opts`` may change the env (envs/gridworld.py)."""
         reward, size = parse_cell(cell)
+        if member_cells is not None:
+            if {self.merge_key(c) for c in member_cells} != {self.merge_key(cell)}:
+                raise ValueError(f"cells {sorted(set(member_cells))} differ in size")
+            reward = [parse_cell(c)[0] for c in member_cells]
         env = VecGridworld(len(seeds), size, reward, opts.max_steps, opts.goal,
                            opts.timeout_terminal)
         return VectorDQNTrainer(cfg, env, seeds, encoder(opts.obs, size), 2, 4,
                                 members=members)
+
+    def merge_key(self, cell: str) -> str:
+        """The sparse and deceptive cells of one size share an ensemble (only the grid
+        differs)."""
+        return str(parse_cell(cell)[1])
 
     def member_bytes(self, cell: str, cfg: DQNConfig) -> int:
         """A seed's replay (2-d observations, 4 actions' Q') and its visit counts at most."""

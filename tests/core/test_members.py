@@ -53,6 +53,43 @@ def test_every_member_of_a_grid_equals_its_solo_run():
         pd.DataFrame(grid.rows[1]).drop(columns="wall_time"))
 
 
+def test_dqn_and_div_dqn_on_both_grids_as_one_ensemble_equal_their_solo_runs():
+    """Table 1's merged cells: DQN (its own lr and epsilon decay) and Div-DQN members, on the
+    sparse and the deceptive grid of one size, in one ensemble; each equals its run alone,
+    logs (a DQN member logs no alpha) and weights."""
+    dqn = DQNConfig(method="dqn", total_steps=1_500, learning_starts=200, lr=1e-4,
+                    exploration_fraction=0.3)
+    div = DQNConfig(method="div-dqn", total_steps=1_500, learning_starts=200,
+                    div=DiversityConfig(rule="fixed", alpha_init=0.1, clip_c=0.01))
+    members = [(dqn, 0, "sparse"), (dqn, 1, "deceptive"), (div, 0, "sparse"),
+               (div, 0, "deceptive"), (dqn, 2, "sparse")]
+
+    def trainer(group):
+        cfgs = [c for c, _, _ in group]
+        env = VecGridworld(len(group), 10, [r for _, _, r in group])
+        return VectorDQNTrainer(cfgs[0], env, [s for _, s, _ in group],
+                                encode_coordinates(10), 2, 4, members=cfgs)
+
+    grid = trainer(members)
+    grid.run()
+    for k, member in enumerate(members):
+        solo = trainer([member])
+        solo.run()
+        got = pd.DataFrame(grid.rows[k]).drop(columns="wall_time")
+        want = pd.DataFrame(solo.rows[0]).drop(columns="wall_time")
+        assert len(want) > 5
+        pd.testing.assert_frame_equal(got, want)
+        for p_grid, p_solo in zip(grid.learner.online.parameters(),
+                                  solo.learner.online.parameters()):
+            assert torch.equal(p_grid[k : k + 1], p_solo)
+        assert want["alpha"].isna().all() == (member[0] is dqn)
+    # the grids really differed: the same DQN seed on the other grid is another run
+    other = trainer([(dqn, 0, "deceptive")])
+    other.run()
+    assert not pd.DataFrame(other.rows[0]).drop(columns="wall_time").equals(
+        pd.DataFrame(grid.rows[0]).drop(columns="wall_time"))
+
+
 def test_noisy_members_with_their_own_sigma0_equal_their_solo_runs():
     base = DQNConfig(method="noisy-dqn", total_steps=800, learning_starts=200)
     cfgs = [base, dataclasses.replace(base, noisy_sigma0=0.1)]
@@ -86,10 +123,11 @@ def test_schedules_by_hand():
 
 
 def test_members_must_share_the_rest():
-    with pytest.raises(ValueError, match="lr"):
-        check_members([BASE, dataclasses.replace(BASE, lr=1e-3)])
+    with pytest.raises(ValueError, match="gamma"):
+        check_members([BASE, dataclasses.replace(BASE, gamma=0.9)])
+    check_members([BASE, dataclasses.replace(BASE, method="dqn", lr=1e-4)])  # one network
     with pytest.raises(ValueError, match="method"):
-        check_members([BASE, dataclasses.replace(BASE, method="div-dqn-linear")])
+        check_members([BASE, dataclasses.replace(BASE, method="noisy-dqn")])
 
 
 @pytest.mark.parametrize("method", ["ddpg-div-dis", "ddpg-ou", "ddpg-param"])

@@ -197,6 +197,30 @@ def test_div_a2c_freezes_priors_keeps_the_latest_five():
     assert math.isfinite(trainer.learner.term.last_distance[0])
 
 
+def test_priors_logits_in_one_pass_equal_each_priors_own_forward_pass():
+    """Div-A2C's priors on a rollout of frames: preprocessed once, each prior's frozen graph,
+    the logits bit for bit each prior's eager forward pass, and a float input is not
+    scaled in place."""
+    cfg = a2c.A2CConfig(method="div-a2c-rea")
+    learner = a2c.A2CLearner(cfg, (4, 84, 84), 3, 0, torch.device("cpu"))
+    for k in range(3):
+        with torch.no_grad():
+            for p in learner.model.parameters():
+                p.add_(0.01 * (k + 1))
+        learner.priors.freeze(learner.model)
+    frames = torch.randint(0, 256, (12, 4, 84, 84), dtype=torch.uint8)
+    got = learner.prior_logits(frames)
+    with torch.no_grad():
+        want = torch.stack([p(frames)[0] for p in learner.priors.modules()])
+    assert got.shape == (3, 12, 3) and torch.equal(got, want)
+    assert not torch.equal(want[0], want[2])  # the priors really differ
+    assert learner.prior_logits(frames[:5]).shape == (3, 5, 3)  # another batch size
+    floats = frames.float()
+    from divrepro.algos.cnn import NatureCNN
+    NatureCNN.preprocess(floats)
+    assert torch.equal(floats, frames.float())
+
+
 @pytest.mark.parametrize(("method", "weights"), [
     ("div-a2c-pro", [1.0, 0.0, -1.0]),  # Eq. 9 proactive: toward the best prior, from the worst
     ("div-a2c-rea", [1.0, 0.5, 0.0])])  # reactive: away from the worst prior most
