@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import functools
 import inspect
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -92,10 +94,13 @@ def gridworld(
     batch: Annotated[bool, typer.Option(
         help="Train as ensembles: the seeds of both grids of a size, DQN and Div-DQN "
              "together (Noisy-DQN beside them), each member equal to its solo run.")] = True,
+    jobs: Annotated[int, typer.Option(
+        help="Ensembles trained at once, each in a process of its own (one core each); "
+             "default: one per CPU core.")] = 0,
 ) -> None:
     """Table 1 / Fig. 2: DQN, Noisy-DQN and Div-DQN on the huge gridworld (Sec. 4.2)."""
     from divrepro.paper import TABLE1
-    from divrepro.sections.base import plan_members, run_cell, run_members
+    from divrepro.sections.base import member_job, plan_members, run_cell, run_members
     from divrepro.sections.gridworld import SECTION, parse_cell
 
     check_checkpoint_every(run.checkpoint_every)
@@ -111,8 +116,12 @@ def gridworld(
                                checkpoint_every=run.checkpoint_every, log=log)
 
         groups = plan_members(SECTION, pairs, seed_list, run.budget, run.steps, opts)
-        trained = dict(((c, m), out) for c, m, out in train_groups(groups, per_seed,
-                                                                   train_members))
+        if jobs < 0:
+            raise UserError(f"--jobs must be at least 1 (0: one per CPU core), got {jobs}")
+        job = functools.partial(member_job, SECTION.name, run.runs_dir, run.budget, run.steps,
+                                opts, run.checkpoint_every)
+        trained = dict(((c, m), out) for c, m, out in train_groups(
+            groups, per_seed, train_members, jobs or (os.cpu_count() or 1), job))
         done = [(c, m, trained[(c, m)]) for c, m in pairs]
     else:
         def train(c: str, m: str, on_steps: Callable[[int], None],

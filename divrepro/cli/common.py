@@ -107,30 +107,78 @@ TrainMembers = Callable[[list[tuple[str, str, int]], Callable[[int], None],
 
 
 def train_groups(groups: list[list[tuple[str, str, int]]], per_seed: Callable[[str], int],
-                 train: TrainMembers) -> list[tuple[str, str, list[SeedOutcome]]]:
-    """Train ensembles of (cell, method, seed) members (sections/base.plan_members) one after
-    another under one progress display; return each (cell, method)'s outcomes in seed order,
-    in the order the groups first name them. ``train(members, on_steps, log)`` runs one."""
+                 train: TrainMembers, jobs: int = 1,
+                 job: Callable[..., list[tuple[str, str, SeedOutcome]]] | None = None
+                 ) -> list[tuple[str, str, list[SeedOutcome]]]:
+    """Train ensembles of (cell, method, seed) members (sections/base.plan_members) under one
+    progress display; return each (cell, method)'s outcomes in seed order, in the order the
+    groups first name them. ``train(members, on_steps, log)`` runs one in this process; with
+    ``jobs`` > 1, ``job(members, queue, index)`` (a picklable function sending (index,
+    steps) and (index, message) to ``queue``) runs up to ``jobs`` of them at once, each in a
+    process of its own (one per core: each trains on one thread)."""
     out: dict[tuple[str, str], list[SeedOutcome]] = {}
+
+    def label(members: list[tuple[str, str, int]]) -> str:
+        return (f"{'+'.join(dict.fromkeys(c for c, _, _ in members))} "
+                f"{'+'.join(dict.fromkeys(m for _, m, _ in members))}")
+
+    def collect(progress: Progress, done: list[tuple[str, str, SeedOutcome]]) -> None:
+        for cell, m, o in done:
+            out.setdefault((cell, m), []).append(o)
+            if o.status == "skipped":
+                progress.console.print(f"{cell} {m}: seed {o.seed} already finished, skipped")
+
     with make_progress() as progress:
-        for members in groups:
-            cells = "+".join(dict.fromkeys(c for c, _, _ in members))
-            methods = "+".join(dict.fromkeys(m for _, m, _ in members))
-            total = sum(per_seed(c) for c, _, _ in members)
-            bar = progress.add_task(f"{cells} {methods}", total=total)
-            try:
-                done = train(members, lambda k, bar=bar: progress.advance(bar, k),
-                             lambda msg: progress.console.print(f"divrepro: {msg}"))
-            except KeyboardInterrupt as err:
-                raise Interrupted(f"{cells} {methods}: {err or 'stopped'}; "
-                                  "run the same command again to resume") from None
-            progress.update(bar, completed=total)
-            for cell, m, o in done:
-                out.setdefault((cell, m), []).append(o)
-                if o.status == "skipped":
-                    progress.console.print(f"{cell} {m}: seed {o.seed} already finished, "
-                                           "skipped")
+        bars = [progress.add_task(label(g), total=sum(per_seed(c) for c, _, _ in g))
+                for g in groups]
+        try:
+            if jobs <= 1 or len(groups) <= 1 or job is None:
+                for g, bar in zip(groups, bars):
+                    collect(progress, train(g, lambda k, bar=bar: progress.advance(bar, k),
+                                            lambda msg: progress.console.print(
+                                                f"divrepro: {msg}")))
+                    progress.update(bar, completed=progress.tasks[bar].total)
+            else:
+                _parallel(groups, bars, progress, jobs, job, collect)
+        except KeyboardInterrupt as err:
+            raise Interrupted(f"{err or 'stopped'}; run the same command again to resume "
+                              "(every ensemble has checkpointed)") from None
     return [(c, m, sorted(o, key=lambda x: x.seed)) for (c, m), o in out.items()]
+
+
+def _parallel(groups: list[list[tuple[str, str, int]]], bars: list[Any], progress: Progress,
+              jobs: int, job: Callable[..., Any], collect: Callable[..., None]) -> None:
+    """Run ``job`` for every group in a pool of ``jobs`` spawned processes, forwarding their
+    progress and messages to the display."""
+    import multiprocessing
+    import queue as queues
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    ctx = multiprocessing.get_context("spawn")  # torch and fork do not mix
+    with ctx.Manager() as manager, ProcessPoolExecutor(min(jobs, len(groups)),
+                                                       mp_context=ctx) as pool:
+        q = manager.Queue()
+        pending = {pool.submit(job, g, q, i): i for i, g in enumerate(groups)}
+
+        def drain() -> None:
+            while True:
+                try:
+                    i, item = q.get_nowait()
+                except queues.Empty:
+                    return
+                if isinstance(item, str):
+                    progress.console.print(f"divrepro: {item}")
+                else:
+                    progress.advance(bars[i], item)
+
+        while pending:
+            finished, _ = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+            drain()
+            for f in finished:
+                i = pending.pop(f)
+                collect(progress, f.result())  # re-raises a worker's error here
+                progress.update(bars[i], completed=progress.tasks[bars[i]].total)
+        drain()
 
 
 def resolve_seeds(seeds: int | None, seed: list[int] | None, default: int) -> list[int]:

@@ -276,3 +276,16 @@ def run_members(
                      wait_for_lock=wait_for_lock)
     return [(members[o.seed][0], members[o.seed][1],
              SeedOutcome(members[o.seed][2], o.status, o.last10, o.path)) for o in done]
+
+
+def member_job(section_name: str, runs_dir: Path, budget: str, steps: int | None, opts: Any,
+               checkpoint_every: int | None, members: list[tuple[str, str, int]], queue: Any,
+               index: int) -> list[tuple[str, str, SeedOutcome]]:
+    """:func:`run_members` in a worker process of the CLI's pool (cli/common.train_groups):
+    progress and messages go to ``queue`` as (index, steps) and (index, text)."""
+    from divrepro.sections import SECTIONS
+
+    return run_members(SECTIONS[section_name], runs_dir, members, budget, steps, options=opts,
+                       on_steps=lambda k: queue.put((index, k)),
+                       checkpoint_every=checkpoint_every,
+                       log=lambda msg: queue.put((index, msg)))
