@@ -93,7 +93,9 @@ def print_bench(title: str, rows: list, machine: dict[str, str], sb3_asked: bool
                 as_json: bool = False) -> None:
     """The rows as one table, or (``as_json``) one JSON object per row on stdout."""
     if sb3_asked and not any(r.name.startswith("stable") for r in rows):
-        console.print("stable-baselines3 is not installed: pip install -e '.[bench]'")
+        # markup off: rich would read "[bench]" as a style tag and print "pip install -e '.'"
+        console.print("stable-baselines3 is not installed: pip install -e '.[bench]'",
+                      markup=False)
     records = bench_records(rows, machine)
     if as_json:
         for rec in records:

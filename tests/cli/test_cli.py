@@ -135,6 +135,16 @@ def test_report_on_a_malformed_run_is_one_line(tmp_path):
     assert r.stderr.count("\n") == 1 and not (tmp_path / "out").exists()
 
 
+def test_bench_without_sb3_says_how_to_install_it(capsys):
+    """The hint names the extra: rich must not eat "[bench]" as markup."""
+    from divrepro.bench.gridworld import BenchRow
+    from divrepro.cli.bench import print_bench
+
+    print_bench("t", [BenchRow("divrepro dqn", 1, 100.0, 1)], {"cpus": "2"}, sb3_asked=True,
+                as_json=True)
+    assert "pip install -e '.[bench]'" in capsys.readouterr().err
+
+
 def test_bench_json_prints_one_object_per_row():
     import json
 
