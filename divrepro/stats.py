@@ -6,6 +6,14 @@ import itertools
 
 import numpy as np
 
+LAST_EPISODES = 10  # the paper's evaluation: the last ten training episodes (Sec. 4.2)
+
+
+def last_episodes_mean(values: np.ndarray | list[float]) -> float:
+    """Mean of the last :data:`LAST_EPISODES` values (returns or successes), or of all when
+    fewer: (n,) -> float. The one home of "last ten" (runs' result.json, the report)."""
+    return float(np.mean(np.asarray(values, dtype=np.float64)[-LAST_EPISODES:]))
+
 
 def mean_sd(values: np.ndarray) -> tuple[float, float]:
     """Mean and sample standard deviation (ddof 1, NaN for fewer than two values) of (n,):
@@ -16,7 +24,7 @@ def mean_sd(values: np.ndarray) -> tuple[float, float]:
     return float(v.mean()), float(v.std(ddof=1)) if len(v) > 1 else float("nan")
 
 
-def running_last_k_mean(returns: np.ndarray, k: int = 10) -> np.ndarray:
+def running_last_k_mean(returns: np.ndarray, k: int = LAST_EPISODES) -> np.ndarray:
     """Mean of the last ``k`` episode returns at each episode: (n,) -> (n,)."""
     r = np.asarray(returns, dtype=np.float64)
     c = np.concatenate([[0.0], np.cumsum(r)])

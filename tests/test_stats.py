@@ -70,3 +70,11 @@ def test_mean_sd_is_the_sample_sd_by_hand():
     assert mean == pytest.approx(0.8) and sd == pytest.approx(0.4472136, abs=1e-7)
     assert mean_sd(np.array([0.5]))[0] == 0.5 and np.isnan(mean_sd(np.array([0.5]))[1])
     assert all(np.isnan(mean_sd(np.array([]))))
+
+
+def test_last_episodes_mean_by_hand():
+    from divrepro.stats import LAST_EPISODES, last_episodes_mean
+
+    assert LAST_EPISODES == 10
+    assert last_episodes_mean(list(range(1, 21))) == 15.5  # the mean of 11..20
+    assert last_episodes_mean([1.0, 2.0, 3.0]) == 2.0  # fewer than ten: all of them

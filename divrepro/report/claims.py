@@ -22,6 +22,7 @@ from divrepro.report.load import Run
 from divrepro.stats import (
     bootstrap_ci,
     bootstrap_diff_ci,
+    last_episodes_mean,
     permutation_test,
     stratified_diff_ci,
 )
@@ -42,7 +43,7 @@ def gridworld_cells(runs: list[Run], reading: str) -> dict[tuple[str, int, str],
 def seed_values(runs: list[Run], reading: str = "scaled"
                 ) -> dict[tuple[str, int, str], np.ndarray]:
     """Each seed's last-ten-episode average per (reward, size, method) cell of one reading."""
-    return {k: np.array([float(r.progress["return"].to_numpy()[-10:].mean()) for r in rs])
+    return {k: np.array([last_episodes_mean(r.progress["return"].to_numpy()) for r in rs])
             for k, rs in gridworld_cells(runs, reading).items()}
 
 

@@ -10,7 +10,7 @@ import pandas as pd
 from divrepro.report.load import Run, find_runs
 from divrepro.runs import atomic_write_text
 from divrepro.sections.gridworld_gap import STUDY, VARIANTS
-from divrepro.stats import bootstrap_ci
+from divrepro.stats import bootstrap_ci, last_episodes_mean
 
 
 def first_success_step(run: Run) -> float:
@@ -33,7 +33,8 @@ def gap_frame(runs: list[Run]) -> pd.DataFrame:
         group = sorted(by_variant.get(name, []), key=lambda r: r.seed)
         if not group:
             continue
-        last10 = np.array([r.progress["success"].to_numpy()[-10:].mean() for r in group])
+        last10 = np.array([last_episodes_mean(r.progress["success"].to_numpy())
+                           for r in group])
         first = np.array([first_success_step(r) for r in group])
         lo, hi = bootstrap_ci(last10)
         rows.append({"variant": name, "change": change, "n_seeds": len(group),

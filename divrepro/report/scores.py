@@ -9,7 +9,7 @@ import pandas as pd
 from divrepro.activity import CELL_ACTIVE_MIN, cell_activity
 from divrepro.paper import ATARI_REFERENCE, METHOD_LABELS
 from divrepro.report.load import Run
-from divrepro.stats import running_last_k_mean
+from divrepro.stats import LAST_EPISODES, running_last_k_mean
 
 CELL_KEY = {"mujoco": "task", "atari": "game"}
 
@@ -85,7 +85,8 @@ def _ends_on_back(run: Run) -> float | None:
     None off the half-cheetahs or for a run older than the posture columns."""
     if not len(run.progress) or "on_back_share" not in run.progress:
         return None
-    last = pd.to_numeric(run.progress["on_back_share"], errors="coerce").dropna().tail(10)
+    last = pd.to_numeric(run.progress["on_back_share"], errors="coerce").dropna().tail(
+        LAST_EPISODES)
     return None if last.empty else float(last.median() > 0.5)
 
 

@@ -8,7 +8,7 @@ import pandas as pd
 from divrepro.activity import CELL_ACTIVE_MIN, INACTIVE, NOT_LOGGED, cell_activity
 from divrepro.paper import GRIDWORLD_SIZES, METHOD_LABELS, TABLE1, TABLE1_METHODS
 from divrepro.report.load import Run
-from divrepro.stats import mean_sd
+from divrepro.stats import last_episodes_mean, mean_sd
 
 REWARD_ORDER = ("deceptive", "sparse")
 
@@ -29,7 +29,7 @@ def table1_frame(runs: list[Run]) -> pd.DataFrame:
         key = (run.reading, run.spec["env"]["reward"], int(run.spec["env"]["size"]), run.method)
         ret = run.progress["return"].to_numpy()
         if len(ret):
-            values.setdefault(key, []).append(float(ret[-10:].mean()))
+            values.setdefault(key, []).append(last_episodes_mean(ret))
             shares.setdefault(key, []).append(run.active_share)
     readings = sorted({k[0] for k in values}, key=lambda r: (r != "scaled", r)) or ["scaled"]
     keys = set(values) | {(r, *k) for r in readings for k in TABLE1}

@@ -29,6 +29,7 @@ from divrepro import __version__
 from divrepro.core import numerics
 from divrepro.core.errors import UserError
 from divrepro.core.progress import PROGRESS_COLUMNS
+from divrepro.stats import last_episodes_mean
 
 
 @dataclass
@@ -191,14 +192,14 @@ def last_ten_average(rows: list[dict[str, Any]]) -> float | None:
     """The paper's evaluation: mean return of the last ten training episodes (Sec. 4.2)."""
     if not rows:
         return None
-    return float(np.mean([r["return"] for r in rows[-10:]]))
+    return last_episodes_mean([r["return"] for r in rows])
 
 
 def write_result(path: Path, rows: list[dict[str, Any]], extra: dict[str, Any]) -> None:
     result = {
         "episodes": len(rows),
         "last10_return": last_ten_average(rows),
-        "last10_success": (float(np.mean([r["success"] for r in rows[-10:]]))
+        "last10_success": (last_episodes_mean([r["success"] for r in rows])
                            if rows and rows[-1].get("success") is not None else None),
         **extra,
     }

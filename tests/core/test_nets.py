@@ -149,6 +149,27 @@ def test_div_dqn_update_pushes_q_away_from_the_prior_q():
     assert pushed > 1.02 and pushed > plain + 0.02, (pushed, plain)  # measured 1.033 vs 0.999
 
 
+def test_div_dqn_clips_at_c_so_a_term_above_c_has_no_gradient():
+    """Sec. 3.4 inside the learner: with c below every sample's D the clipped term is the
+    constant c, so the update equals DQN's from the same weights and batch, and the window
+    records every sample clipped; with c above them the update differs."""
+    batch = _batch(2, b=32, seed=3)
+
+    def updated(method: str, clip_c: float) -> tuple[list[torch.Tensor], dict]:
+        div = DiversityConfig(rule="fixed", alpha_init=50.0, alpha_max=100.0, clip_c=clip_c)
+        learner = _learner(DQNConfig(method=method, div=div), [0, 1])
+        learner.update(batch, 0)
+        return [p.detach().clone() for p in learner.online.parameters()], learner.term.window
+
+    plain, _ = updated("dqn", 1e-9)
+    clipped, window = updated("div-dqn", 1e-9)
+    assert all(torch.equal(a, b) for a, b in zip(plain, clipped))
+    assert window.pop(0)["clipped_share"] == 1.0
+    free, window = updated("div-dqn", 10.0)
+    assert not all(torch.equal(a, b) for a, b in zip(plain, free))
+    assert window.pop(0)["clipped_share"] == 0.0
+
+
 def test_frame_dqn_alpha_follows_eq8_inside_the_atari_learner():
     """The single-network path (Atari, CartPole here) applies Eq. 8 once per update."""
     from dataclasses import replace

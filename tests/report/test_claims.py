@@ -17,7 +17,10 @@ from divrepro.stats import bootstrap_ci
 def _run(method: str, reward: str, size: int, seed: int, last10: float,
          grad_share: float | None = None, obs: str = "scaled") -> Run:
     env = {"reward": reward, "size": size, **({"obs": obs} if obs != "scaled" else {})}
-    progress = pd.DataFrame({"step": np.arange(1, 11) * 100, "return": np.full(10, last10)})
+    # five earlier episodes far off the last ten: a report reading more than the last ten
+    # episodes gets another value
+    returns = np.concatenate([np.full(5, 99.0), np.full(10, last10)])
+    progress = pd.DataFrame({"step": np.arange(1, 16) * 100, "return": returns})
     if grad_share is not None:
         progress["updates"] = 100
         progress["grad_share"] = grad_share

@@ -261,6 +261,64 @@ def test_div_a2c_weights_priors_by_eq9_and_moves_alpha_by_eq8(monkeypatch, metho
     assert len(shares) == 1 and 0 <= shares[0] < 1e-3
 
 
+def test_div_dqn_stores_the_acting_q_even_on_random_steps():
+    """Eq. 5's Q' is the Q-values of the policy that collected the transition, on every step:
+    with every action random (epsilon 1) and no update yet, each sampled q_prior is the online
+    network's Q at that state (up to the batch-1 kernel's rounding), not a placeholder."""
+    cfg = atari_dqn_config(method="div-dqn-dis", total_steps=60, learning_starts=10_000,
+                           eps_start=1.0, eps_final=1.0, buffer_size=100)
+    trainer = dqn_trainer.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
+    trainer.run()
+    batch = trainer.replay.sample(np.random.default_rng(0), 16)
+    with torch.no_grad():
+        q = trainer.learner.online(batch["obs"])
+    assert (batch["q_prior"].abs() > 0).all()
+    torch.testing.assert_close(batch["q_prior"], q, rtol=1e-5, atol=1e-6)
+
+
+def test_prior_performance_is_the_mean_of_the_last_five_returns():
+    """P(pi') (Eq. 9's input): the mean, not the max or the sum, of the last
+    ``performance_episodes`` returns when pi' is frozen; 0 before any episode ended."""
+    from divrepro.core.diversity_term import PriorPolicies
+
+    model = torch.nn.Linear(2, 2)
+    priors = PriorPolicies(n=5, episodes=5, mode="reactive")
+    priors.freeze(model)
+    for ret in (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 10.0):
+        priors.record(ret)
+    priors.freeze(model)
+    assert [perf for _, perf in priors.priors] == [0.0, (3.0 + 4.0 + 5.0 + 6.0 + 10.0) / 5]
+    np.testing.assert_allclose(priors.weights(), [1.0, 0.0])  # Eq. 9 reactive: 1 - (P - min)/range
+
+
+def test_div_a2c_update_pushes_the_policy_away_from_its_prior():
+    """Eq. 7's sign inside the learner: from the same weights and rollout, one update with
+    the term (reactive, one prior moved off pi: weight 0.5 by the tie rule) leaves pi farther
+    from pi' in KL than the same update at alpha 0; flipping the term's sign would not."""
+    from divrepro.core.config import DiversityConfig
+    from divrepro.diversity import categorical_kl
+
+    def kl_after_one_update(alpha: float) -> float:
+        cfg = a2c.A2CConfig(method="div-a2c-rea", total_steps=10**6, num_envs=4,
+                            prior_every=10**6,
+                            div=DiversityConfig(rule="fixed", alpha_init=alpha, clip_c=10.0))
+        trainer = a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
+        learner = trainer.learner
+        learner.priors.freeze(learner.model)
+        prior = learner.priors.modules()[0]
+        g = torch.Generator().manual_seed(0)
+        with torch.no_grad():
+            for p in prior.parameters():
+                p.add_(0.3 * torch.randn(p.shape, generator=g))
+        ro = trainer.rollout()
+        obs = torch.as_tensor(ro["obs"][:-1].reshape(-1, *learner.shape))
+        learner.update(ro, trainer.step)
+        with torch.no_grad():
+            return categorical_kl(learner.model(obs)[0], prior(obs)[0]).mean().item()
+
+    assert kl_after_one_update(5.0) > kl_after_one_update(0.0) * 1.001
+
+
 def test_div_a2c_with_tied_priors_has_no_proactive_term_and_its_diagnostics_say_so():
     """Eq. 9's tie rule: every prior with the same P gives a proactive weight of 0, so the
     term has no gradient (share 0), as on a game where no prior has scored yet."""

@@ -1,0 +1,28 @@
+"""The tuning choice rule (report/sensitivity.choose_setting), which picked every preset."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from divrepro.report.sensitivity import choose_setting
+
+
+def _frame(scores, active, shares):
+    return pd.DataFrame({"clip_c": [0.01, 0.1, 1.0, 10.0], "alpha_init": [0.1, 0.1, 1.0, 1.0],
+                         "score_mean": scores, "active": active, "active_share": shares})
+
+
+def test_the_best_mean_wins_among_active_settings_only():
+    df = _frame([0.2, 0.9, 0.5, np.nan], [True, False, True, None], [0.8, 0.1, 0.6, None])
+    knobs, active = choose_setting(df, diversity=True)
+    assert knobs == {"clip_c": 1.0, "alpha_init": 1.0} and active  # 0.9 is inactive
+    knobs, active = choose_setting(df, diversity=False)  # a baseline: the best mean, 0.9
+    assert knobs == {"clip_c": 0.1, "alpha_init": 0.1} and active
+
+
+def test_none_active_the_most_active_then_the_best_and_ties_go_to_the_first_row():
+    df = _frame([0.3, 0.7, 0.7, 0.1], [False] * 4, [0.2, 0.4, 0.4, 0.1])
+    knobs, active = choose_setting(df, diversity=True)
+    assert knobs == {"clip_c": 0.1, "alpha_init": 0.1} and not active  # rows 1 and 2 tie
+    with pytest.raises(ValueError, match="no finished"):
+        choose_setting(_frame([np.nan] * 4, [None] * 4, [None] * 4), diversity=True)
