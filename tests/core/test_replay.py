@@ -22,3 +22,23 @@ def test_ensemble_replay_wraps_and_samples_only_what_it_holds():
     np.testing.assert_array_equal(batch["rewards"][0].numpy(), [5, 6, 7, 4])
     np.testing.assert_array_equal(batch["q_prior"][0, :, 0].numpy(), [5, 6, 7, 4])
     assert batch["terminated"][1].all() and not batch["terminated"][0].any()
+
+
+def test_frame_replay_past_capacity_samples_only_whole_stacks():
+    """Frames 0..9 of one episode into 6 slots (stack 2): slots keep frames 4..9; a sample is
+    never the newest state (no successor) nor frame 4 (its earlier frame 3 is overwritten),
+    and every stack is two consecutive frames."""
+    from divrepro.core.frame_replay import FrameReplay
+
+    replay = FrameReplay(6, (1,), stack=2, n_actions=2)
+    for t in range(10):
+        replay.add_state(np.array([[max(t - 1, 0)], [t]], dtype=np.uint8), first=t == 0)
+        replay.record(t % 2, float(t), False, np.full(2, float(t)))
+    assert replay.size == 6 and replay.ptr == 4
+    batch = replay.sample(np.random.default_rng(0), 400)
+    last = batch["obs"][0, :, 1, 0].numpy()
+    assert set(last.tolist()) == {5, 6, 7, 8}
+    np.testing.assert_array_equal(batch["obs"][0, :, 0, 0].numpy(), last - 1)
+    np.testing.assert_array_equal(batch["next_obs"][0, :, 1, 0].numpy(), last + 1)
+    np.testing.assert_array_equal(batch["rewards"][0].numpy(), last)
+    np.testing.assert_array_equal(batch["q_prior"][0, :, 0].numpy(), last)
