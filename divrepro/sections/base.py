@@ -146,9 +146,11 @@ class Section(Generic[Opts]):
         together = len(seeds) if batch and self.batch_seeds else 1
         planned = []
         for cell, method in cells:  # memory first: it needs no run directory
-            cfg, paths, specs = self.paths_and_specs(runs_dir, cell, method, seeds, budget,
-                                                     steps, opts)
+            cfg = self.config(cell, method, self.resolve_steps(budget, cell, steps), opts)
             self.check_memory(cell, cfg, together)
+        for cell, method in cells:  # (a million seeds' specs take minutes to build)
+            _, paths, specs = self.paths_and_specs(runs_dir, cell, method, seeds, budget,
+                                                   steps, opts)
             planned.append((paths, specs))
         runs.check_writable(runs_dir)
         for paths, specs in planned:
