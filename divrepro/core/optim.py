@@ -26,6 +26,18 @@ import torch
 SIMD_BLOCK = 16
 
 
+def fused_adam_step(params: list[torch.Tensor], grads: list[torch.Tensor],
+                    avgs: list[torch.Tensor], sqs: list[torch.Tensor],
+                    steps: list[torch.Tensor], lr: float, eps: float) -> None:
+    """One Adam step (betas 0.9, 0.999) in place: torch.optim.adam._fused_adam's two kernels,
+    without its regrouping by device and dtype (all ours share one): the same update, bit
+    for bit."""
+    torch._foreach_add_(steps, 1)
+    torch._fused_adam_(params, grads, avgs, sqs, [], steps, amsgrad=False, lr=lr, beta1=0.9,
+                       beta2=0.999, weight_decay=0.0, eps=eps, maximize=False,
+                       grad_scale=None, found_inf=None)
+
+
 class LeanAdam:
     """Adam (Kingma & Ba 2015) with betas (0.9, 0.999), on torch's fused kernel (CPU or CUDA)."""
 
@@ -112,12 +124,7 @@ class LeanAdam:
     def _adam(self, params: list[torch.Tensor], grads: list[torch.Tensor],
               avgs: list[torch.Tensor], sqs: list[torch.Tensor],
               steps: list[torch.Tensor]) -> None:
-        # torch.optim.adam._fused_adam's two kernels, without its regrouping by device and
-        # dtype (all ours share one): the same update, bit for bit
-        torch._foreach_add_(steps, 1)
-        torch._fused_adam_(params, grads, avgs, sqs, [], steps, amsgrad=False, lr=self.lr,
-                           beta1=0.9, beta2=0.999, weight_decay=0.0, eps=self.eps,
-                           maximize=False, grad_scale=None, found_inf=None)
+        fused_adam_step(params, grads, avgs, sqs, steps, self.lr, self.eps)
 
     def state_dict(self) -> dict[str, list[torch.Tensor]]:
         return {"exp_avgs": self.exp_avgs, "exp_avg_sqs": self.exp_avg_sqs, "steps": self.steps}
@@ -172,10 +179,7 @@ class MemberAdam:
             tensors = [[self._rows(t, k0, k1) for t in ts] for ts in (
                 [p.data for p in self.params], [p.grad for p in self.params],
                 self.exp_avgs, self.exp_avg_sqs)]
-            torch._foreach_add_(steps, 1)
-            torch._fused_adam_(*tensors, [], steps, amsgrad=False, lr=lr, beta1=0.9,
-                               beta2=0.999, weight_decay=0.0, eps=self.eps, maximize=False,
-                               grad_scale=None, found_inf=None)
+            fused_adam_step(*tensors, steps, lr, self.eps)
             for dsts, srcs in zip(([p.data for p in self.params], self.exp_avgs,
                                    self.exp_avg_sqs), (tensors[0], tensors[2], tensors[3])):
                 for dst, src in zip(dsts, srcs):
