@@ -1,8 +1,8 @@
 """``divrepro tune``: a grid of settings x tuning seeds, trained in as few ensembles as it can.
 
-Grid points that may share an ensemble (core/members.py: they differ only in the epsilon
-schedule, Noisy-DQN's sigma_0 and the diversity settings) train as one ensemble of points x
-seeds; points that differ in anything else (the learning rate) train as one ensemble each,
+Grid points that may share an ensemble (core/members.py's MEMBER_FIELDS: the epsilon
+schedule, Noisy-DQN's sigma_0, the diversity settings and DQN's learning rate) train as one
+ensemble of points x seeds; points that differ in anything else train as one ensemble each,
 one after another. Every member is an ordinary, resumable run directory:
 ``<runs-dir>/tune/<section>/<cell>/<method>/<setting>/seed-<k>/``, whose config.json holds the
 member's whole configuration. Tuning seeds start at :data:`TUNING_SEED_START`, so they never
@@ -32,13 +32,16 @@ def member_dir(runs_dir: Path, section: str, cell: str, method: str, point: Poin
 
 
 def tune_cell(
-    section: Section[Opts], runs_dir: Path, cell: str, method: str, grid: dict[str, list[Any]],
+    section: Section[Opts], runs_dir: Path, cell: str, method: str,
+    grid: dict[str, list[Any]] | list[Point],
     seeds: list[int], budget: str, steps: int | None = None, *, options: Opts | None = None,
     device: str = "cpu", checkpoint_every: int | None = None,
     on_steps: Callable[[int], None] | None = None, log: Callable[[str], None] = lambda m: None,
 ) -> list[tuple[Point, int, Path]]:
     """Train every (point, seed) member of the grid that has not finished; return them all.
-    ``options``: the section's options (its defaults if None); ``device``: where they train."""
+    ``grid``: knob -> values (their product), or the points themselves
+    (core/knobs.grid_points); ``options``: the section's options (its defaults if None);
+    ``device``: where they train."""
     from divrepro.core.device import resolve_device
 
     if min(seeds) < TUNING_SEED_START:
@@ -48,7 +51,7 @@ def tune_cell(
     opts = section.options(options)
     dev = resolve_device(device)
     base = section.config(cell, method, section.resolve_steps(budget, cell, steps), opts)
-    points = grid_points(grid)
+    points = grid_points(grid) if isinstance(grid, dict) else list(grid)
     cfgs = [apply_point(base, p) for p in points]
     members = [(i, s) for i in range(len(points)) for s in seeds]
     paths = {m: member_dir(runs_dir, section.name, cell, method, points[m[0]], m[1])

@@ -198,6 +198,14 @@ def resolve_seeds(seeds: int | None, seed: list[int] | None, default: int) -> li
 
 
 CheckCells = Callable[[list[tuple[str, str]], Any], None]
+TIMEOUTS = ("bootstrap", "terminal")
+
+
+def timeouts_terminal(timeouts: str) -> bool:
+    """``--timeouts``: True for ``terminal`` (a time-out is a terminal state)."""
+    if timeouts not in TIMEOUTS:
+        raise UserError(f"unknown --timeouts {timeouts!r}; choose bootstrap or terminal")
+    return timeouts == "terminal"
 
 
 def gridworld_selection(
@@ -216,7 +224,7 @@ def gridworld_selection(
     methods = choose("--method", cells.method, SECTION.methods, list(SECTION.default_methods))
     check_budget(run.budget)
     check_steps(run.steps)
-    opts = GridworldOptions(obs=cells.obs)
+    opts = GridworldOptions(obs=cells.obs, timeout_terminal=timeouts_terminal(cells.timeouts))
     seed_list = resolve_seeds(run.seeds, run.seed, SECTION.default_seeds)
     if check is not None:
         check([(c, m) for c in names for m in methods], opts)

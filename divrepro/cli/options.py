@@ -93,6 +93,11 @@ GRID_CELLS = OptionGroup("cells", (
     ("obs", Annotated[str, typer.Option(
         help="Network input: scaled (coordinates in [-1, 1]) or raw (0..size-1; ablation).")],
      "scaled"),
+    ("timeouts", Annotated[str, typer.Option(
+        help="What a time-out is to the learner: bootstrap (the episode is cut, its last "
+             "target bootstraps) or terminal (a terminal state, no bootstrap: how OpenAI "
+             "Baselines' DQN of 2018 stored it, the paper's baseline conditions). Recorded "
+             "in config.json.")], "bootstrap"),
 ))
 
 

@@ -28,6 +28,10 @@ Grid = Annotated[list[str] | None, typer.Option(
          "actor_lr, critic_lr, ou_sigma, param_delta (DDPG family); rule (distance, linear, "
          "fixed), alpha_init, alpha_min, alpha_max, delta, clip_c, decay_fraction (the "
          "diversity term). Aliases: eps_fraction, sigma0, alpha0, c.")]
+Setting = Annotated[list[str] | None, typer.Option(
+    help="knob=v,knob=v,...: one setting, one value per knob; repeatable. Settings are "
+         "alternatives (a fixed alpha beside Eq. 8's delta), each crossed with the --grid "
+         "product.")]
 RUNS_HELP = "Where run directories go (under tune/)."
 
 
@@ -49,15 +53,15 @@ def _tuning_selection(run: SimpleNamespace) -> SimpleNamespace:
 @tune_app.command("gridworld")
 @run_options(3, 10_000, runs_help=RUNS_HELP)
 @GRID_CELLS
-def tune_gridworld(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = None) -> None:
+def tune_gridworld(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = None,
+                   setting: Setting = None) -> None:
     """Every setting of a grid x tuning seeds per gridworld cell, with sensitivity tables.
 
     Runs go under <runs-dir>/tune/gridworld/<cell>/<method>/<setting>/, beside a sensitivity
     table and figure per method."""
-    from divrepro.core.knobs import parse_grid
     from divrepro.sections.gridworld import SECTION
 
-    knobs = parse_grid(grid or [])
+    knobs = _points(grid, setting)
     names, methods, seeds, opts = gridworld_selection(cells, _tuning_selection(run),
                                                       check=_grid_check(SECTION, knobs))
     _tune(SECTION, names, methods, seeds, run, knobs, opts, "cpu", "last-10 success")
@@ -66,15 +70,15 @@ def tune_gridworld(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = No
 @tune_app.command("mujoco")
 @run_options(3, 10_000, runs_help=RUNS_HELP)
 @named_cells("--task", MUJOCO_TASKS, MUJOCO_METHODS, device="cpu")
-def tune_mujoco(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = None) -> None:
+def tune_mujoco(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = None,
+                setting: Setting = None) -> None:
     """Every setting of a grid x tuning seeds per MuJoCo task, with sensitivity tables.
 
     Members differing only in the diversity settings, OU sigma or param_delta train as one
     ensemble; sensitivity tables and figures under <runs-dir>/tune/mujoco/<task>/<method>/."""
-    from divrepro.core.knobs import parse_grid
     from divrepro.sections.mujoco import SECTION
 
-    knobs = parse_grid(grid or [])
+    knobs = _points(grid, setting)
     pairs, seeds = named_selection("mujoco", "--task", cells, _tuning_selection(run),
                                    check=_grid_check(SECTION, knobs))
     names = list(dict.fromkeys(c for c, _ in pairs))
@@ -83,26 +87,33 @@ def tune_mujoco(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = None)
           "last-10 success (last-10 return on a dense task)")
 
 
-def _grid_check(section: Any, knobs: dict[str, list[Any]]) -> Any:
+def _points(grid: list[str] | None, setting: list[str] | None) -> list[dict[str, Any]]:
+    """The grid points of ``--grid`` (a product) crossed with ``--setting`` (alternatives)."""
+    from divrepro.core.knobs import grid_points, parse_grid, parse_settings
+
+    return grid_points(parse_grid(grid or []), parse_settings(setting or []))
+
+
+def _grid_check(section: Any, points: list[dict[str, Any]]) -> Any:
     """Apply every grid point to every cell's config, so that a value its config refuses is
     one line before any run directory exists."""
-    from divrepro.core.knobs import apply_point, grid_points
+    from divrepro.core.knobs import apply_point
 
     def check(pairs: list[tuple[str, str]], opts: Any) -> None:
         for cell, method in pairs:
             base = section.config(cell, method, 1, opts)
-            for point in grid_points(knobs):
+            for point in points:
                 apply_point(base, point)
 
     return check
 
 
 def _tune(section: Any, names: list[str], methods: list[str], seeds: list[int],
-          run: SimpleNamespace, knobs: dict[str, list[Any]], opts: Any, device: str,
+          run: SimpleNamespace, points: list[dict[str, Any]], opts: Any, device: str,
           score: str) -> None:
     """Train and summarise every (cell, method) grid of a ``divrepro tune`` command:
     ``opts`` the section's options, ``device`` where the members train."""
-    from divrepro.core.knobs import KNOBS, grid_points
+    from divrepro.core.knobs import KNOBS
     from divrepro.report.sensitivity import (
         choose_setting,
         sensitivity_frame,
@@ -111,7 +122,8 @@ def _tune(section: Any, names: list[str], methods: list[str], seeds: list[int],
     )
     from divrepro.tuning import tune_cell
 
-    n_points = len(grid_points(knobs))
+    n_points = len(points)
+    knobs = list(dict.fromkeys(k for p in points for k in p))
     table = Table(title=f"Tuning: mean {score} over seeds {seeds[0]}-{seeds[-1]}")
     for col in ("cell", "method", *knobs, "seeds", "score", "active share"):
         table.add_column(col)
@@ -120,7 +132,7 @@ def _tune(section: Any, names: list[str], methods: list[str], seeds: list[int],
             for method in methods:
                 total = section.resolve_steps(run.budget, cell, run.steps) * n_points * len(seeds)
                 bar = progress.add_task(f"tune {cell} {method}", total=total)
-                members = tune_cell(section, run.runs_dir, cell, method, knobs, seeds,
+                members = tune_cell(section, run.runs_dir, cell, method, points, seeds,
                                     run.budget, run.steps, options=opts, device=device,
                                     checkpoint_every=run.checkpoint_every,
                                     on_steps=lambda k, bar=bar: progress.advance(bar, k),

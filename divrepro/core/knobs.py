@@ -75,10 +75,47 @@ def parse_grid(specs: list[str]) -> dict[str, list[Any]]:
     return grid
 
 
-def grid_points(grid: dict[str, list[Any]]) -> list[Point]:
-    """Every combination, the first knob varying slowest; one empty point for an empty grid."""
+def grid_points(grid: dict[str, list[Any]], settings: list[Point] | None = None
+                ) -> list[Point]:
+    """Every combination, the first knob varying slowest; one empty point for an empty grid.
+
+    ``settings`` (:func:`parse_settings`): alternatives that are not a product (a fixed alpha
+    beside Eq. 8's delta); each is crossed with the grid, the settings varying slowest."""
     names = list(grid)
-    return [dict(zip(names, values)) for values in itertools.product(*grid.values())]
+    product = [dict(zip(names, values)) for values in itertools.product(*grid.values())]
+    if not settings:
+        return product
+    for setting in settings:
+        both = sorted(set(setting) & set(grid))
+        if both:
+            raise UserError(f"--setting and --grid both set {', '.join(both)}")
+    return [{**point, **setting} for setting in settings for point in product]
+
+
+def parse_settings(specs: list[str]) -> list[Point]:
+    """``["rule=fixed,alpha_init=0.01", "rule=distance,delta=1e-3"]`` -> one point each
+    (one value per knob: the syntax of a setting's directory name)."""
+    out: list[Point] = []
+    for spec in specs:
+        point: Point = {}
+        for part in spec.split(","):
+            name, sep, value = part.partition("=")
+            if not sep or not value.strip():
+                raise UserError(f"--setting wants name=v,name=v,... ; got {spec!r}")
+            try:
+                name = knob_name(name.strip())
+            except UserError as err:
+                raise UserError(f"--setting: {err}") from None
+            if name in point:
+                raise UserError(f"--setting {spec!r} sets {name} twice")
+            try:
+                point[name] = KNOBS[name][1](value.strip())
+            except ValueError as err:
+                raise UserError(f"--setting {name}: {err}") from None
+        out.append(point)
+    if len({setting_name(p) for p in out}) < len(out):
+        raise UserError("--setting: the same setting given twice")
+    return out
 
 
 def setting_name(point: Point) -> str:
