@@ -63,6 +63,51 @@ def cap_share(progress: pd.DataFrame, total_steps: int, phase: float = PHASE) ->
     return float((updates * cap).sum() / updates.sum())
 
 
+LATE = 0.1  # the end of training: the last 10% of env steps, where the goal is to be kept
+
+
+def late_windows(progress: pd.DataFrame, total_steps: int, last: float = LATE
+                 ) -> pd.DataFrame | None:
+    """The windows with updates that end in the last ``last`` share of the run's env steps
+    (None without diagnostics or without such a window)."""
+    rows = logged_windows(progress)
+    if rows is None:
+        return None
+    late = rows[rows["step"] > (1.0 - last) * total_steps]
+    return None if late.empty else late
+
+
+def late_active_share(progress: pd.DataFrame, total_steps: int, last: float = LATE
+                      ) -> float | None:
+    """:func:`active_share`'s measure over the last ``last`` of training instead of the
+    exploration phase: is the term still pushing when the goal should be held?"""
+    late = late_windows(progress, total_steps, last)
+    if late is None or "grad_share" not in late.columns:
+        return None
+    updates = late["updates"].to_numpy(dtype=np.float64)
+    active = window_active(pd.to_numeric(late["grad_share"], errors="coerce"),
+                           pd.to_numeric(late["alpha_floor_share"], errors="coerce"))
+    return float((updates * active).sum() / updates.sum())
+
+
+def late_grad_share(progress: pd.DataFrame, total_steps: int, last: float = LATE
+                    ) -> float | None:
+    """Median over the last ``last`` of training's windows of the term's gradient share."""
+    late = late_windows(progress, total_steps, last)
+    if late is None or "grad_share" not in late.columns:
+        return None
+    shares = pd.to_numeric(late["grad_share"], errors="coerce").dropna()
+    return None if shares.empty else float(shares.median())
+
+
+def final_alpha(progress: pd.DataFrame) -> float | None:
+    """alpha in the run's last logged row (None for a run that logs none)."""
+    if "alpha" not in progress.columns:
+        return None
+    alpha = pd.to_numeric(progress["alpha"], errors="coerce").dropna()
+    return None if alpha.empty else float(alpha.iloc[-1])
+
+
 def logged_windows(progress: pd.DataFrame) -> pd.DataFrame | None:
     """The rows that close a diagnostics window (one with updates); None without any."""
     if "updates" not in progress.columns:

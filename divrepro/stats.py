@@ -15,6 +15,31 @@ def last_episodes_mean(values: np.ndarray | list[float]) -> float:
     return float(np.mean(np.asarray(values, dtype=np.float64)[-LAST_EPISODES:]))
 
 
+def first_success_fraction(steps: np.ndarray, success: np.ndarray, budget: int) -> float:
+    """When a run first reached the goal, as a fraction of its budget: the env step at the end
+    of its first successful episode / budget, censored at 1.0 for a run that never succeeded
+    (issue 29's *finding* statistic). Shapes: steps (n,) increasing, success (n,) -> float."""
+    hit = np.flatnonzero(np.asarray(success, dtype=np.float64) > 0)
+    if not len(hit) or budget <= 0:
+        return 1.0
+    return float(min(np.asarray(steps, dtype=np.float64)[hit[0]] / budget, 1.0))
+
+
+MIN_SEEDS = 5  # a claim is decided only with at least this many seeds a side
+
+
+def claim_verdict(lo: float, hi: float, n_a: int, n_b: int, higher_is_better: bool = True
+                  ) -> str:
+    """A pre-registered two-sided rule on the CI (lo, hi) of mean(method) - mean(baseline):
+    ``supported`` when the CI excludes 0 on the method's side, ``contradicted`` when on the
+    baseline's, ``undecided`` otherwise; ``undecided: n seeds`` with fewer than
+    :data:`MIN_SEEDS` seeds on either side (n the smaller count)."""
+    if min(n_a, n_b) < MIN_SEEDS:
+        return f"undecided: {min(n_a, n_b)} seeds"
+    better, worse = (lo > 0, hi < 0) if higher_is_better else (hi < 0, lo > 0)
+    return "supported" if better else "contradicted" if worse else "undecided"
+
+
 def mean_sd(values: np.ndarray) -> tuple[float, float]:
     """Mean and sample standard deviation (ddof 1, NaN for fewer than two values) of (n,):
     the one convention of every table, the CLI's closing tables and the report's alike."""

@@ -16,6 +16,7 @@ from divrepro.report.machines import machines_frame, machines_markdown
 from divrepro.report.page import page_html
 from divrepro.report.summary import summary_claims, summary_markdown
 from divrepro.report.table1 import table1_frame, table1_latex, table1_markdown
+from divrepro.report.two_claims import two_claims_frame, two_claims_markdown
 from divrepro.runs import atomic_write_text
 
 
@@ -60,7 +61,10 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True) -> 
         written.append(tables_dir / name)
 
     claims = claims_markdown(runs)
-    for name, text in (("claims.md", claims),
+    two_claims = two_claims_markdown(runs)
+    for name, text in (("claims.md", claims), ("two_claims.md", two_claims),
+                       ("two_claims.csv", per_reading(runs, two_claims_frame).to_csv(
+                           index=False, float_format="%.4f")),
                        ("verdicts.csv", per_reading(runs, verdict_frame).to_csv(
                            index=False, float_format="%.4f")),
                        ("claims.csv", per_reading(runs, claim_frame).to_csv(
@@ -112,7 +116,8 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True) -> 
         suffix = "" if reading == "scaled" else f"_{reading}"
         images += (figures.heatmaps(part, figs_dir, suffix)
                    + figures.learning_curves(part, figs_dir, suffix=suffix)
-                   + figures.diversity_evidence(part, figs_dir, suffix=suffix))
+                   + figures.diversity_evidence(part, figs_dir, suffix=suffix)
+                   + figures.seed_success(part, figs_dir, suffix=suffix))
     images += (figures.mujoco_curves(runs, figs_dir)
                + figures.mujoco_curves(runs, figs_dir, y="on_back_share")
                + figures.atari_curves(runs, figs_dir))
@@ -140,6 +145,8 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True) -> 
         return [p for p in rel if p.stem.startswith(prefixes)]
 
     blocks = [("Table 1 (gridworld)", md, figs("heatmap_", "gridworld_curves")),
+              ("Table 1 as two claims: finding the goal and keeping it", two_claims,
+               figs("gridworld_seed_success")),
               ("Table 1 verdicts and Div-DQN minus each baseline", claims,
                figs("gridworld_diversity"))]
     if gap_md:

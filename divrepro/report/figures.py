@@ -164,6 +164,52 @@ def diversity_evidence(runs: list[Run], out_dir: Path, points: int = 50, suffix:
     return [path]
 
 
+def seed_success(runs: list[Run], out_dir: Path, bins: int = 50, suffix: str = ""
+                 ) -> list[Path]:
+    """Each seed's success over training, per cell and method: one row per seed, one column
+    per 1/``bins`` of the budget, the colour the share of the episodes ending there that
+    reached the goal (white: no episode ended there). Where a seed finds the goal, holds it,
+    or loses it."""
+    groups = _gridworld_groups(runs)
+    if not groups:
+        return []
+    keys = sorted(groups, key=lambda k: (k[0] != "sparse", k[1]))
+    methods = _method_order(sorted({m for v in groups.values() for m in v}))
+    fig, axes = plt.subplots(len(keys), len(methods), squeeze=False,
+                             figsize=(3.2 * len(methods), 1.3 + 0.16 * 10 * len(keys)))
+    image = None
+    for row, key in zip(axes, keys):
+        for ax, m in zip(row, methods):
+            seeds = sorted(groups[key].get(m, []), key=lambda r: r.seed)
+            raster = np.full((max(len(seeds), 1), bins), np.nan)
+            for i, r in enumerate(seeds):
+                p = r.progress
+                col = np.minimum((p["step"].to_numpy() - 1) * bins // max(r.budget_steps, 1),
+                                 bins - 1)
+                sums = np.bincount(col, weights=p["success"].to_numpy(dtype=float),
+                                   minlength=bins)
+                counts = np.bincount(col, minlength=bins)
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    raster[i] = np.where(counts > 0, sums / counts, np.nan)
+            image = ax.imshow(raster, aspect="auto", cmap="viridis", vmin=0, vmax=1,
+                              interpolation="nearest", extent=(0, 1, len(raster) - 0.5, -0.5))
+            ax.set_title(f"{key[0]} {key[1]}x{key[1]}: {METHOD_LABELS.get(m, m)}", fontsize=8)
+            ax.set_yticks(range(len(seeds)), [str(r.seed) for r in seeds], fontsize=5)
+            ax.tick_params(axis="x", labelsize=6)
+        row[0].set_ylabel("seed", fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("fraction of the budget", fontsize=7)
+    fig.suptitle(f"Success per seed over training{_reading(suffix)}: share of episodes "
+                 "reaching the goal in each 2% of the budget", fontsize=9)
+    fig.tight_layout(rect=(0, 0, 0.93, 1))
+    if image is not None:
+        fig.colorbar(image, cax=fig.add_axes((0.945, 0.1, 0.012, 0.8)))
+    path = out_dir / f"gridworld_seed_success{suffix}.png"
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return [path]
+
+
 DDPG_COLORS = {"ddpg-ou": "tab:blue", "ddpg-param": "tab:orange", "ddpg-div-linear": "tab:olive",
                "ddpg-div-dis": "tab:green"}
 ATARI_COLORS = {"dqn": "tab:blue", "noisy-dqn": "tab:orange", "curiosity-dqn": "tab:purple",

@@ -37,8 +37,19 @@ class Run:
 
     @property
     def reading(self) -> str:
-        """The gridworld's input reading (``scaled`` unless config.json records ``raw``)."""
-        return self.spec.get("env", {}).get("obs", "scaled")
+        """The gridworld's condition, one table each: its input reading (``scaled`` unless
+        config.json records ``raw``), with ``-terminal`` when time-outs were terminal states
+        (``--timeouts terminal``); runs of different conditions never share a cell."""
+        env = self.spec.get("env", {})
+        reading = env.get("obs", "scaled")
+        return f"{reading}-terminal" if env.get("timeout_terminal") else reading
+
+    @property
+    def budget_steps(self) -> int:
+        """The run's env-step budget (its config's ``total_steps``; result.json's ``steps``
+        for a run that records no config of that shape)."""
+        agent = self.spec.get("agent", {})
+        return int(agent.get("total_steps") or self.result.get("steps", 0))
 
     @functools.cached_property
     def active_share(self) -> float | None:

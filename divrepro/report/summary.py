@@ -7,22 +7,26 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from divrepro.activity import cell_activity
+from divrepro.activity import cell_activity, late_active_share
 from divrepro.paper import ATARI_PAPER_STEPS, METHOD_LABELS, MUJOCO_SPARSE_STEPS
 from divrepro.report.claims import (
     gridworld_cells,
     readings,
-    sparse_strata,
     stratified_permutation_p,
 )
 from divrepro.report.load import Run
 from divrepro.report.scores import first_reward_step
-from divrepro.stats import stratified_diff_ci
+from divrepro.report.two_claims import claim_strata, finding, keeping
+from divrepro.stats import MIN_SEEDS, stratified_diff_ci
 
-# the paper's gridworld claims (Sec. 4.2): reward setting -> what Div-DQN is said to do
+# the paper's gridworld claims (Sec. 4.2), each read two ways (REPRODUCE.md, "Table 1, round
+# 2"): reward setting -> (finding the goal, keeping it)
 GRIDWORLD_CLAIMS = {
-    "sparse": "Div-DQN reaches the sparse goal more often than {base}",
-    "deceptive": "Div-DQN escapes the deceptive rewards more often than {base}",
+    "sparse": ("Div-DQN finds the sparse goal sooner than {base}",
+               "Div-DQN keeps the sparse goal more often than {base} (last ten episodes)"),
+    "deceptive": ("Div-DQN gets past the deceptive rewards to the goal sooner than {base}",
+                  "Div-DQN escapes the deceptive rewards more often than {base} (last ten "
+                  "episodes)"),
 }
 BASELINES = {"dqn": "DQN", "noisy-dqn": "Noisy-DQN"}
 
@@ -38,10 +42,9 @@ class Claim:
     evidence: str
 
 
-# per method in a stratum. With 2 a side the bootstrap of a mean takes only 3 values per side,
-# so its interval is too narrow, and no permutation p can fall below 1/6; 3 a side is the
-# least at which the permutation p can reach 0.05 (1 of 20 splits)
-MIN_SEEDS = 3
+# per method in a stratum: a claim is decided only with at least MIN_SEEDS (5) seeds a side
+# (with 3 a side a one-sided permutation p cannot fall below 0.05, and a bootstrap interval of
+# 3 values is too narrow to trust); fewer read "undecided"
 
 
 def verdict_of_interval(lo: float, hi: float) -> str:
@@ -76,12 +79,14 @@ def pooled_claim(section: str, claim: str, strata: list[tuple[np.ndarray, np.nda
 
 
 def gridworld_claims(runs: list[Run]) -> list[Claim]:
-    """Each Sec. 4.2 claim under each input reading, pooled over the grid sizes with runs of
-    both methods (stratified bootstrap CI and permutation p, activity.py's active cells only)."""
+    """Each Sec. 4.2 claim under each condition, as finding and as keeping, pooled over the
+    grid sizes with runs of both methods (stratified bootstrap CI and permutation p over the
+    sizes whose Div-DQN term was active, activity.py). Finding's statistic is the baseline's
+    mean first-success fraction minus Div-DQN's (positive: Div-DQN sooner)."""
     out = []
     for reading in readings(runs):
         cells = gridworld_cells(runs, reading)
-        for reward, words in GRIDWORLD_CLAIMS.items():
+        for reward, (find_words, keep_words) in GRIDWORLD_CLAIMS.items():
             for base, label in BASELINES.items():
                 sizes = sorted(s for (r, s, m) in cells if r == reward and m == "div-dqn"
                                and (r, s, base) in cells)
@@ -89,18 +94,36 @@ def gridworld_claims(runs: list[Run]) -> list[Claim]:
                     continue
                 div_runs = [run for s in sizes for run in cells[(reward, s, "div-dqn")]]
                 shares = [r.active_share for r in div_runs if r.active_share is not None]
-                strata = sparse_strata(runs, base, reading, reward)
-                steps = sorted({int(r.result.get("steps", 0)) for r in div_runs})
+                steps = sorted({r.budget_steps for r in div_runs})
                 budget = f"{', '.join(f'{s:,}' for s in steps)} steps per seed"
                 n = min(len(cells[(reward, s, m)]) for s in sizes for m in ("div-dqn", base))
                 seeds = f"{n} per cell; sizes {', '.join(map(str, sizes))}"
-                evidence = (f"Div-DQN term active in {len(strata)} of {len(sizes)} cells"
-                            + (f" (median active share {np.median(shares):.2f})" if shares
-                               else " (no diagnostics)"))
-                claim = f"{words.format(base=label)} ({reading} input)"
-                out.append(pooled_claim("gridworld", claim, strata, f"Div-DQN minus {label}", 3,
-                                        "the diversity term was inactive or not logged",
-                                        budget, seeds, evidence))
+                found = {m: sum(finding(r) < 1 for s in sizes for r in cells[(reward, s, m)])
+                         for m in ("div-dqn", base)}
+                total = {m: sum(len(cells[(reward, s, m)]) for s in sizes)
+                         for m in ("div-dqn", base)}
+                late = [late_active_share(r.progress, r.budget_steps) for r in div_runs]
+                late = [x for x in late if x is not None]
+                n_active = len(claim_strata(runs, base, reading, reward, keeping))
+                evidence = (f"Div-DQN term active in {n_active} of {len(sizes)} cells"
+                            + (f" (median active share {np.median(shares):.2f} over the "
+                               "exploration phase" + (f", {np.median(late):.2f} over the last "
+                                                      "10%" if late else "") + ")"
+                               if shares else " (no diagnostics)"))
+                for words, stat, flip, what, digits, note in (
+                        (find_words, finding, True,
+                         f"mean first-success fraction, {label} minus Div-DQN", 2,
+                         f"; seeds that found the goal: Div-DQN {found['div-dqn']} of "
+                         f"{total['div-dqn']}, {label} {found[base]} of {total[base]}"),
+                        (keep_words, keeping, False, f"last-ten return, Div-DQN minus {label}",
+                         3, "")):
+                    strata = claim_strata(runs, base, reading, reward, stat)
+                    if flip:  # lower is sooner: baseline minus Div-DQN, positive for Div-DQN
+                        strata = [(b, a) for a, b in strata]
+                    out.append(pooled_claim(
+                        "gridworld", f"{words.format(base=label)} ({reading} input)", strata,
+                        what, digits, "the diversity term was inactive or not logged", budget,
+                        seeds, evidence + note))
     return out
 
 

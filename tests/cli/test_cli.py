@@ -92,6 +92,10 @@ def test_help_and_version():
     ["report", "--out", ""],
     ["tune", "gridworld", "--size", "10", "--method", "div-dqn", "--grid", "c=-1"],
     ["tune", "gridworld", "--size", "10", "--method", "dqn", "--grid", "lr=-1e-4"],
+    ["tune", "gridworld", "--size", "10", "--method", "div-dqn", "--grid", "clip_c=0.01",
+     "--setting", "clip_c=0.1"],  # one knob both crossed and an alternative
+    ["tune", "gridworld", "--size", "10", "--method", "div-dqn", "--setting", "rule"],
+    ["gridworld", "--timeouts", "sometimes"],
     ["--numerics", "fast", "gridworld"],
     ["sweep", "gridworld", "--size", "10", "--cpus-per-task", "0"],
     ["sweep", "gridworld", "--size", "10", "--gpus-per-task", "-1"],
@@ -191,3 +195,22 @@ def test_bench_atari_json_times_both_precisions():
 
     code, _, err = cli("bench", "atari", "--precision", "fp16", "--no-sb3")
     assert code == 2 and "--precision" in err
+
+
+def test_timeouts_terminal_is_recorded_and_runs_apart(tmp_path):
+    """`--timeouts terminal` reaches the env (a time-out ends the episode as terminal) and
+    config.json; the report keeps such runs in a table of their own."""
+    from support import cli
+
+    from divrepro.report.load import find_runs
+
+    for conv in ("terminal", "bootstrap"):
+        code, _, err = cli("gridworld", "--size", "4", "--reward", "sparse", "--method", "dqn",
+                           "--seeds", "1", "--steps", "300", "--timeouts", conv,
+                           "--runs-dir", str(tmp_path / conv))
+        assert code == 0, err
+    (terminal,) = find_runs(tmp_path / "terminal")
+    (boot,) = find_runs(tmp_path / "bootstrap")
+    assert terminal.spec["env"]["timeout_terminal"] is True
+    assert "timeout_terminal" not in boot.spec["env"]  # round 1's configs still match
+    assert (terminal.reading, boot.reading) == ("scaled-terminal", "scaled")

@@ -71,3 +71,26 @@ def test_tune_mujoco_batches_div_ddpg_settings_and_refuses_foreign_knobs(tmp_pat
     assert table["seeds"].tolist() == [1, 1] and table["active_share"].notna().all()
     r = divrepro(*args[:5], "ddpg-ou", "--grid", "lr=1e-3", *args[10:])
     assert r.returncode == 2 and "ddpg-ou has no lr to tune" in r.stderr
+
+
+def test_settings_are_alternatives_crossed_with_the_grid():
+    """``--setting`` points (one value per knob) are not a product: each is crossed with the
+    ``--grid`` product, the settings varying slowest; names are the setting directories'."""
+    import pytest
+
+    from divrepro.core.errors import UserError
+    from divrepro.core.knobs import grid_points, parse_grid, parse_settings, setting_name
+
+    settings = parse_settings(["rule=fixed,alpha0=0.01", "rule=distance,delta=1e-3"])
+    assert settings == [{"rule": "fixed", "alpha_init": 0.01},
+                        {"rule": "distance", "delta": 0.001}]
+    points = grid_points(parse_grid(["lr=5e-4,1e-4"]), settings)
+    assert [setting_name(p) for p in points] == [
+        "lr=0.0005,rule=fixed,alpha_init=0.01", "lr=0.0001,rule=fixed,alpha_init=0.01",
+        "lr=0.0005,rule=distance,delta=0.001", "lr=0.0001,rule=distance,delta=0.001"]
+    assert grid_points({}, settings) == settings and grid_points({}) == [{}]
+    for bad in (["c=0.1,clip_c=0.2"], ["rule=fixed", "rule=fixed"], ["lr=x"], ["nope=1"]):
+        with pytest.raises(UserError):
+            parse_settings(bad)
+    with pytest.raises(UserError, match="both set lr"):
+        grid_points({"lr": [1e-3]}, [{"lr": 1e-4}])

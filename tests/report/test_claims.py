@@ -20,7 +20,8 @@ def _run(method: str, reward: str, size: int, seed: int, last10: float,
     # five earlier episodes far off the last ten: a report reading more than the last ten
     # episodes gets another value
     returns = np.concatenate([np.full(5, 99.0), np.full(10, last10)])
-    progress = pd.DataFrame({"step": np.arange(1, 16) * 100, "return": returns})
+    progress = pd.DataFrame({"step": np.arange(1, 16) * 100, "return": returns,
+                             "success": (returns >= 1.0).astype(int)})
     if grad_share is not None:
         progress["updates"] = 100
         progress["grad_share"] = grad_share
@@ -90,7 +91,8 @@ def test_div_cells_without_diagnostics_get_no_verdict_and_leave_the_pooled_test(
     logged = base + [_run("div-dqn", "sparse", 50, k, v, 0.5)
                      for k, v in enumerate([1.0, 0.9, 1.0, 0.9, 1.0])]
     assert len(sparse_strata(logged, "dqn")) == 1
-    assert all(c.verdict == "supported" for c in gridworld_claims(logged) if "sparse" in c.claim)
+    assert all(c.verdict == "supported" for c in gridworld_claims(logged) if "keeps the sparse"
+               in c.claim)
 
 
 def test_table1_keeps_the_readings_apart_with_active_shares():
@@ -191,15 +193,15 @@ def test_first_reward_step_on_a_sparse_task_by_hand():
 
 
 def test_mujoco_claims_pool_active_sparse_cells_at_the_paper_budget():
-    """SparseReacher at 100K: Div-Dis (active) succeeds in 3 of 3 seeds, OU in 0 of 3:
+    """SparseReacher at 100K: Div-Dis (active) succeeds in 5 of 5 seeds, OU in 0 of 5:
     supported; Div-Linear inactive: no verdict; a 50K run is not at the paper's budget."""
     from divrepro.report.summary import mujoco_claims
 
-    runs = ([_ddpg_run("SparseReacher", "ddpg-div-dis", k, 100_000, 1.0, 0.5) for k in range(3)]
+    runs = ([_ddpg_run("SparseReacher", "ddpg-div-dis", k, 100_000, 1.0, 0.5) for k in range(5)]
             + [_ddpg_run("SparseReacher", "ddpg-div-linear", k, 100_000, 1.0, 0.001)
-               for k in range(3)]
-            + [_ddpg_run("SparseReacher", "ddpg-ou", k, 100_000, 0.0) for k in range(3)]
-            + [_ddpg_run("SparseReacher", "ddpg-param", k, 50_000, 0.0) for k in range(3)])
+               for k in range(5)]
+            + [_ddpg_run("SparseReacher", "ddpg-ou", k, 100_000, 0.0) for k in range(5)]
+            + [_ddpg_run("SparseReacher", "ddpg-param", k, 50_000, 0.0) for k in range(5)])
     claims = {c.claim: c for c in mujoco_claims(runs)}
     assert len(claims) == 2  # parameter noise has no run at the paper's budget
     dis = claims["Div-DDPG (Dis) succeeds more often than DDPG with OU noise on the sparse tasks"]
@@ -237,42 +239,43 @@ def _freeway_run(method: str, seed: int, returns: list[float],
 
 
 def test_freeway_claim_on_first_points_from_active_div_cells_only():
-    """Div-A2C (Pro), active, scores first at 100K, 200K and 300K; A2C's seeds at 900K and
-    never (censored at the 1M budget): A2C minus Div = (900 + 1000 + 1000) / 3 - 200 = +767
-    thousand steps, supported. Div-A2C (Rea)'s term was inactive: no verdict."""
+    """Div-A2C (Pro), active, scores first at 100K .. 500K; A2C's seeds at 900K and never
+    (censored at the 1M budget): A2C minus Div = (900 + 4 x 1000) / 5 - 300 = +680 thousand
+    steps, supported. Div-A2C (Rea)'s term was inactive: no verdict."""
     from divrepro.report.summary import atari_claims
 
     def scores_from(k: int) -> list[float]:  # a point in every episode from the k-th on
         return [0.0] * (k - 1) + [1.0] * (11 - k)
 
-    runs = ([_freeway_run("div-a2c-pro", s, scores_from(k), 0.5) for s, k in enumerate((1, 2, 3))]
-            + [_freeway_run("div-a2c-rea", s, scores_from(1), 0.001) for s in range(3)]
+    runs = ([_freeway_run("div-a2c-pro", s, scores_from(k), 0.5) for s, k in enumerate(range(1, 6))]
+            + [_freeway_run("div-a2c-rea", s, scores_from(1), 0.001) for s in range(5)]
             + [_freeway_run("a2c", 0, scores_from(9))]
-            + [_freeway_run("a2c", s, [0.0] * 10) for s in (1, 2)])
+            + [_freeway_run("a2c", s, [0.0] * 10) for s in range(1, 5)])
     claims = {c.claim: c for c in atari_claims(runs)}
     pro = claims["Div-A2C (Pro) discovers Freeway's reward faster than A2C"]
     assert pro.verdict == "supported" and pro.statistic.startswith(
-        "first-point step (thousands), A2C minus Div-A2C (Pro): +767")
-    assert "Vanilla-A2C 900K, none, none; Div-A2C (Pro) 100K, 200K, 300K" in pro.evidence
+        "first-point step (thousands), A2C minus Div-A2C (Pro): +680")
+    assert ("Vanilla-A2C 900K, none, none, none, none; Div-A2C (Pro) 100K, 200K, 300K, 400K, "
+            "500K") in pro.evidence
     assert "alpha at its cap in 50% of updates" in pro.evidence
     assert pro.budget == "1,000,000 steps per seed (10% of the paper's)"
-    # 3 against 3 seeds: 20 splits, so the one-sided p is at best 1/20 (sampled permutations)
-    assert float(pro.statistic.rsplit("p = ", 1)[1]) == pytest.approx(0.05, abs=0.01)
+    # 5 against 5 seeds, every Div seed before every A2C seed: 1 of 252 splits
+    assert float(pro.statistic.rsplit("p = ", 1)[1]) == pytest.approx(1 / 252, abs=0.002)
     rea = claims["Div-A2C (Rea) discovers Freeway's reward faster than A2C"]
     assert rea.verdict.startswith("not a test") and "(inactive)" in rea.evidence
 
 
-@pytest.mark.parametrize("n", [1, 2])
-def test_a_claim_with_fewer_than_three_seeds_per_method_gets_no_verdict(n):
-    """One or two seeds a side: an interval that "decides" while no permutation p can fall
-    below 1/6 must not give a verdict (every Div seed scores at once, no A2C seed ever)."""
+@pytest.mark.parametrize("n", [1, 2, 3, 4])
+def test_a_claim_with_fewer_than_five_seeds_per_method_gets_no_verdict(n):
+    """Up to four seeds a side (the rule's minimum is five, REPRODUCE.md): no verdict, even
+    where the interval would decide (every Div seed scores at once, no A2C seed ever)."""
     from divrepro.report.summary import atari_claims
 
     runs = ([_freeway_run("div-a2c-pro", s, [1.0] * 10, 0.5) for s in range(n)]
-            + [_freeway_run("a2c", s, [0.0] * 10) for s in range(3)])
+            + [_freeway_run("a2c", s, [0.0] * 10) for s in range(5)])
     (pro,) = [c for c in atari_claims(runs) if "(Pro)" in c.claim]
-    assert pro.verdict == "undecided: fewer than 3 seeds per method" and pro.statistic == "-"
-    assert "Vanilla-A2C none, none, none; Div-A2C (Pro) 100K" in pro.evidence
+    assert pro.verdict == "undecided: fewer than 5 seeds per method" and pro.statistic == "-"
+    assert "Vanilla-A2C none, none, none, none, none; Div-A2C (Pro) 100K" in pro.evidence
 
 
 def test_atari_scores_show_the_first_point_on_freeway():

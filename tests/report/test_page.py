@@ -20,7 +20,8 @@ def _cell(method: str, last10s: list[float], grad_share: float | None = None) ->
     """Hand-made sparse-50 runs whose last ten episodes average ``last10s[k]``."""
     out = []
     for seed, v in enumerate(last10s):
-        progress = pd.DataFrame({"step": np.arange(1, 11) * 100, "return": np.full(10, v)})
+        progress = pd.DataFrame({"step": np.arange(1, 11) * 100, "return": np.full(10, v),
+                                 "success": 1})  # reached in every episode: finding ties
         if grad_share is not None:
             progress["updates"], progress["grad_share"] = 100, grad_share
             progress["alpha_floor_share"] = 0.0
@@ -46,17 +47,24 @@ def test_markdown_tables_scroll_and_lists_close():
 def test_verdict_of_interval_and_the_claims_of_hand_made_cells():
     assert [verdict_of_interval(*ci) for ci in [(0.1, 0.5), (-0.5, -0.1), (-0.1, 0.2)]] == [
         "supported", "contradicted", "inconclusive"]
-    runs = (_cell("div-dqn", [1.0, 1.0, 0.9, 1.0], grad_share=0.2)
-            + _cell("dqn", [0.0, 0.1, 0.0, 0.0]) + _cell("noisy-dqn", [1.0, 0.9, 1.0, 1.0]))
+    runs = (_cell("div-dqn", [1.0, 1.0, 0.9, 1.0, 1.0], grad_share=0.2)
+            + _cell("dqn", [0.0, 0.1, 0.0, 0.0, 0.0])
+            + _cell("noisy-dqn", [1.0, 0.9, 1.0, 1.0, 1.0]))
     claims = {c.claim: c for c in summary_claims(runs)}
-    beats_dqn = claims["Div-DQN reaches the sparse goal more often than DQN (scaled input)"]
-    assert beats_dqn.verdict == "supported" and "+0.950" in beats_dqn.statistic
-    assert beats_dqn.seeds == "4 per cell; sizes 50" and "active in 1 of 1" in beats_dqn.evidence
-    noisy = claims["Div-DQN reaches the sparse goal more often than Noisy-DQN (scaled input)"]
-    assert noisy.verdict == "inconclusive"
-    inactive = (_cell("div-dqn", [1.0] * 4, grad_share=0.0) + _cell("dqn", [0.0] * 4))
-    (only,) = summary_claims(inactive)
-    assert only.verdict.startswith("not a test") and only.statistic == "-"
+    keeps = "Div-DQN keeps the sparse goal more often than {} (last ten episodes) (scaled input)"
+    beats_dqn = claims[keeps.format("DQN")]
+    assert beats_dqn.verdict == "supported" and "+0.960" in beats_dqn.statistic
+    assert beats_dqn.seeds == "5 per cell; sizes 50" and "active in 1 of 1" in beats_dqn.evidence
+    assert claims[keeps.format("Noisy-DQN")].verdict == "inconclusive"
+    # every seed of every method first succeeds in its first episode: finding is a tie
+    finds = claims["Div-DQN finds the sparse goal sooner than DQN (scaled input)"]
+    assert finds.verdict == "inconclusive" and "+0.00" in finds.statistic
+    # four seeds a side: no verdict (the minimum is five)
+    few = {c.claim: c for c in summary_claims(runs[:4] + runs[5:9])}
+    assert few[keeps.format("DQN")].verdict == "undecided: fewer than 5 seeds per method"
+    inactive = (_cell("div-dqn", [1.0] * 5, grad_share=0.0) + _cell("dqn", [0.0] * 5))
+    assert [c.verdict.startswith("not a test") and c.statistic == "-"
+            for c in summary_claims(inactive)] == [True, True]
 
 
 @pytest.fixture(scope="module")
@@ -77,7 +85,8 @@ def test_page_opens_with_the_claims_then_tables_beside_figures(report):
     assert "<strong>" in page and "*reproduced*" not in page
     assert page.count("<section class='pair'>") >= 2
     summary = (report / "tables" / "summary.md").read_text()
-    assert summary.count("| gridworld |") == 1 and "more often than DQN (scaled input)" in summary
+    assert summary.count("| gridworld |") == 2  # finding and keeping the sparse goal
+    assert "keeps the sparse goal more often than DQN" in summary
 
 
 CHROMIUM = next((shutil.which(b) for b in ("chromium", "chromium-browser", "google-chrome")
