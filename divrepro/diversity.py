@@ -115,21 +115,29 @@ def linear_alpha(step: int, alpha_init: float | np.ndarray, decay_steps: int | n
     return linear_schedule(step, alpha_init, 0.0, decay_steps)
 
 
-def performance_based_alpha(performance: np.ndarray, mode: str) -> np.ndarray:
+PRIOR_TIES = ("middle", "worst")
+
+
+def performance_based_alpha(performance: np.ndarray, mode: str, tie: str = "middle"
+                            ) -> np.ndarray:
     """Performance-based alpha per prior policy (Eq. 9).
 
     Proactive: -(2 (P - P_min) / (P_max - P_min) - 1), in [-1, 1].
     Reactive:  1 - (P - P_min) / (P_max - P_min),     in [0, 1].
 
-    When P_max == P_min the normalised performance is undefined; we take it as 0.5 (every prior
-    policy is "average"), which gives 0 for proactive and 0.5 for reactive (see REPRODUCE.md).
+    When P_max == P_min the normalised performance is 0/0, which the paper leaves open
+    (REPRODUCE.md). ``tie`` "middle": every prior is average (0.5), which gives 0 for proactive
+    (no term at all) and 0.5 for reactive; "worst": every prior counts as the worst (0),
+    which gives 1 for both (push away from all of them).
 
     Shapes: performance (n,) -> (n,).
     """
+    if tie not in PRIOR_TIES:
+        raise ValueError(f"tie must be one of {', '.join(PRIOR_TIES)}, got {tie!r}")
     p = np.asarray(performance, dtype=np.float64)
     p_min, p_max = p.min(), p.max()
     if p_max == p_min:
-        normalised = np.full_like(p, 0.5)
+        normalised = np.full_like(p, 0.5 if tie == "middle" else 0.0)
     else:
         normalised = (p - p_min) / (p_max - p_min)
     if mode == "proactive":

@@ -128,7 +128,9 @@ def rebuild(run: dict[str, Any]) -> tuple[Any, str, Any, int]:
         dqn = "buffer_size" in agent
         opts = AtariOptions(buffer_size=agent["buffer_size"] if dqn else None,
                             prior_target=None if dqn else agent["prior_target"],
-                            precision=agent["precision"])
+                            precision=agent["precision"],
+                            # runs before the option had round 1's tie rule
+                            prior_tie=None if dqn else agent.get("prior_tie", "middle"))
     else:
         opts = section.options()
     return section, cell_of(run), opts, int(agent["total_steps"])

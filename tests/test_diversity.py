@@ -83,6 +83,9 @@ def test_performance_based_alpha_equal_performance():
     p = np.array([3.0, 3.0])
     assert performance_based_alpha(p, "proactive").tolist() == [0.0, 0.0]
     assert performance_based_alpha(p, "reactive").tolist() == [0.5, 0.5]
+    assert performance_based_alpha(p, "proactive", "worst").tolist() == [1.0, 1.0]
+    with pytest.raises(ValueError, match="tie"):
+        performance_based_alpha(p, "reactive", "coin")
     with pytest.raises(ValueError):
         performance_based_alpha(p, "sideways")
 

@@ -9,8 +9,9 @@ diversity term's state (alpha, c, diagnostics) and the priors pi' are core/diver
 - ``curiosity-a2c``: rewards r + r^i with r^i from the ICM (icm.py) on the rollout.
 - ``div-a2c-pro`` / ``div-a2c-rea``: Eq. (7), L_D = L - E_s[mean_pi' alpha alpha_pi'
   clip(D_KL(pi(s) || pi'(s)))] over the n = 5 most recent prior policies (frozen copies); each
-  alpha_pi' by Eq. (9) (proactive or reactive) from P(pi'), the mean return of the last five
-  episodes finished when pi' was frozen; the common alpha by Eq. (8) (the paper applies both).
+  alpha_pi' by Eq. (9) (proactive or reactive) from P(pi'), the mean return of the episodes
+  finished while pi' acted (at least five; core/diversity_term.PriorPolicies), a tie by
+  ``prior_tie``; the common alpha by Eq. (8) (the paper applies both).
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from divrepro.core import rng
 from divrepro.core.config import DiversityConfig, MethodConfig, check_ranges
 from divrepro.core.diversity_term import DiversityTerm, PriorPolicies
 from divrepro.core.precision import autocast, check_precision
-from divrepro.diversity import argmax_target_kl, categorical_kl, clip_distance
+from divrepro.diversity import PRIOR_TIES, argmax_target_kl, categorical_kl, clip_distance
 
 METHODS = ("a2c", "noisy-a2c", "curiosity-a2c", "div-a2c-pro", "div-a2c-rea")
 PRIOR_TARGETS = ("soft", "argmax")
@@ -57,7 +58,10 @@ class A2CConfig(MethodConfig):
     max_grad_norm: float = 0.5
     n_priors: int = 5
     prior_every: int = 100  # updates between two frozen prior policies
-    performance_episodes: int = 5
+    performance_episodes: int = 5  # P(pi') reads at least this many (core/diversity_term.py)
+    # Eq. (9) when every prior has the same P: "middle" (each counts as average: proactive 0,
+    # reactive 0.5; round 1) or "worst" (each counts as the worst: weight 1 for both)
+    prior_tie: str = "worst"
     div: DiversityConfig = field(
         default_factory=lambda: DiversityConfig(alpha_max=10.0, delta=0.01, clip_c=0.1))
     icm_lr: float = 1e-3
@@ -75,6 +79,9 @@ class A2CConfig(MethodConfig):
                                      "n_priors", "prior_every", "performance_episodes"),
                      non_negative=("lr", "icm_lr", "ent_coef", "vf_coef"),
                      unit=("gamma", "rms_alpha"))
+        if self.prior_tie not in PRIOR_TIES:
+            raise ValueError(f"unknown prior tie rule {self.prior_tie!r}; choose from "
+                             f"{', '.join(PRIOR_TIES)}")
         if self.prior_target not in PRIOR_TARGETS:
             raise ValueError(f"unknown prior target {self.prior_target!r}; choose from "
                              f"{', '.join(PRIOR_TARGETS)}")
@@ -143,7 +150,8 @@ class A2CLearner:
         self.opt = torch.optim.RMSprop(self.model.parameters(), lr=cfg.lr, alpha=cfg.rms_alpha,
                                        eps=cfg.rms_eps, foreach=True)
         self.icm_opt = torch.optim.Adam(self.icm.parameters(), lr=cfg.icm_lr) if self.icm else None
-        self.priors = PriorPolicies(cfg.n_priors, cfg.performance_episodes, cfg.prior_mode)
+        self.priors = PriorPolicies(cfg.n_priors, cfg.performance_episodes, cfg.prior_mode,
+                                    cfg.prior_tie)
         self.term = DiversityTerm([cfg], device)  # the common alpha of Eq. (7), by Eq. (8)
         self.updates = 0
         self._frozen: dict[int, Callable[[torch.Tensor], torch.Tensor]] = {}  # prior_logits'

@@ -88,7 +88,7 @@ class A2CTrainer(Trainer):
 
     def _log(self, ret: float, length: int) -> None:
         self.episodes += 1
-        self.learner.priors.record(ret)  # P(pi') of the next prior frozen
+        self.learner.priors.record(ret, self.step)  # P(pi') of the next prior frozen
         self.rows[0].append({
             "step": self.step, "frames": self.step * FRAME_SKIP, "episode": self.episodes,
             "return": ret, "length": length, "success": None, "epsilon": None,

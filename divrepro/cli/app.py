@@ -40,6 +40,7 @@ from divrepro.cli.sweep import (
     BUFFER_SIZE_HELP,
     PRECISION_HELP,
     PRIOR_TARGET_HELP,
+    PRIOR_TIE_HELP,
     atari_options,
     sweep_app,
 )
@@ -239,11 +240,12 @@ def atari(
         "--buffer-size", "--replay-size", help=BUFFER_SIZE_HELP)] = None,
     prior_target: Annotated[str | None, typer.Option(help=PRIOR_TARGET_HELP)] = None,
     precision: Annotated[str | None, typer.Option(help=PRECISION_HELP)] = None,
+    prior_tie: Annotated[str | None, typer.Option(help=PRIOR_TIE_HELP)] = None,
 ) -> None:
     """Figs. 3 and 4: the DQN and A2C families on the Atari games (Sec. 4.3)."""
     train_named("atari", "--game", cells, run,
                 "Average (unclipped) return over the last ten training episodes", "{:.1f}",
-                atari_options(buffer_size, prior_target, precision, cells.device))
+                atari_options(buffer_size, prior_target, precision, cells.device, prior_tie))
 
 
 def full_summaries(group: typer.Typer) -> None:

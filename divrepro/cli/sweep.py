@@ -31,6 +31,11 @@ PRIOR_TARGET_HELP = ("Div-A2C's prior pi' in Eq. (7): soft (its softmax policy, 
                      "writes the KL) or argmax (a one-hot of its greedy action, as the authors' "
                      "code); REPRODUCE.md says why soft is the default. [default: soft]")
 
+PRIOR_TIE_HELP = ("Div-A2C's Eq. (9) when every prior has the same P(pi'), as on a sparse game "
+                  "before any point: worst (each prior counts as the worst: weight 1, the term "
+                  "pushes away from all) or middle (each counts as average: proactive weight 0, "
+                  "reactive 0.5; round 1's). Recorded in config.json. [default: worst]")
+
 BUFFER_SIZE_HELP = ("The DQN family's replay capacity in transitions (1M = about 7.1 GB); "
                     "--replay-size is an alias. [default: 1,000,000]")
 
@@ -87,12 +92,13 @@ def sweep_atari(
         "--buffer-size", "--replay-size", help=BUFFER_SIZE_HELP)] = None,
     prior_target: Annotated[str | None, typer.Option(help=PRIOR_TARGET_HELP)] = None,
     precision: Annotated[str | None, typer.Option(help=PRECISION_HELP)] = None,
+    prior_tie: Annotated[str | None, typer.Option(help=PRIOR_TIE_HELP)] = None,
 ) -> None:
     """Every (game, method) cell of Figs. 3-4 asked for: skipped, resumed or trained."""
     from divrepro.launch import section_tasks
 
     check_sweep_args(launch, run.checkpoint_every)
-    options = atari_options(buffer_size, prior_target, precision, cells.device)
+    options = atari_options(buffer_size, prior_target, precision, cells.device, prior_tie)
     pairs, seed_list = named_selection("atari", "--game", cells, run, options)
     run_sweep("atari", section_tasks("atari", pairs, seed_list, run.budget, run.steps,
                                      run.runs_dir.resolve(), run.checkpoint_every, cells.device,
@@ -100,15 +106,18 @@ def sweep_atari(
 
 
 def atari_options(buffer_size: int | None, prior_target: str | None,
-                  precision: str | None = None, device: str = "cpu") -> Any:
-    """``divrepro atari``'s --buffer-size, --prior-target and --precision as the section's
+                  precision: str | None = None, device: str = "cpu",
+                  prior_tie: str | None = None) -> Any:
+    """``divrepro atari``'s --buffer-size, --prior-target, --prior-tie and --precision as the
+    section's
     AtariOptions (validated there, once). ``device`` (--device) only decides whether bf16
     warns."""
     from divrepro.core.device import resolve_device
     from divrepro.core.precision import cpu_has_native_bf16
     from divrepro.sections.atari import AtariOptions
 
-    opts = AtariOptions(buffer_size=buffer_size, prior_target=prior_target, precision=precision)
+    opts = AtariOptions(buffer_size=buffer_size, prior_target=prior_target, precision=precision,
+                        prior_tie=prior_tie)
     on_cpu = device == "cpu" or (device == "auto" and resolve_device("auto").type == "cpu")
     if precision == "bf16" and on_cpu and not cpu_has_native_bf16():
         print("divrepro: warning: this CPU has no bf16 instructions (avx512_bf16 or AMX), so "

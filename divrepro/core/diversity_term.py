@@ -158,38 +158,68 @@ class DiversityTerm:
 class PriorPolicies:
     """Div-A2C's pi': the ``n`` most recent frozen copies of the policy, each with P(pi').
 
-    P(pi') is the mean return of the last ``episodes`` episodes finished before pi' was
-    frozen (0 before any finished). Eq. (9) turns the P of all priors into their weights.
+    P(pi') (Eq. 9's "average performance of pi' over five episodes") is the mean return of
+    every episode that finished while the policy that became pi' was acting: since the
+    previous prior was frozen. If fewer than ``episodes`` finished then, it is the mean of the
+    last ``episodes`` finished, widened to every episode that finished at the same step as the
+    earliest of them (episodes ending together are not ranked by env index); 0 before any
+    finished. Eq. (9) turns the P of all priors into their weights, ``tie`` deciding a tie
+    (diversity.performance_based_alpha).
     """
 
-    def __init__(self, n: int, episodes: int, mode: str) -> None:
-        self.mode, self.episodes = mode, episodes
+    def __init__(self, n: int, episodes: int, mode: str, tie: str = "middle") -> None:
+        self.mode, self.episodes, self.tie = mode, episodes, tie
         self.priors: deque[tuple[nn.Module, float]] = deque(maxlen=n)
-        self.recent_returns: deque[float] = deque(maxlen=episodes)
+        # (step, return) of the finished episodes P may still read: those since the last
+        # freeze, and before them the fewest that make up ``episodes`` in whole steps
+        self.finished: list[tuple[int, float]] = []
+        self.since_freeze = 0
 
     def __len__(self) -> int:
         return len(self.priors)
 
-    def record(self, episode_return: float) -> None:
-        """An episode finished."""
-        self.recent_returns.append(episode_return)
+    def record(self, episode_return: float, step: int) -> None:
+        """An episode finished at env step ``step`` (the trainer's, shared by the episodes
+        that end in the same step of the vectorised envs)."""
+        self.finished.append((int(step), float(episode_return)))
+        self.since_freeze += 1
+
+    def performance(self) -> float:
+        """P of a prior frozen now (the rule in the class docstring)."""
+        if self.since_freeze >= self.episodes:
+            return float(np.mean([r for _, r in self.finished[-self.since_freeze:]]))
+        tail = self._tail()
+        return float(np.mean([r for _, r in tail])) if tail else 0.0
+
+    def _tail(self) -> list[tuple[int, float]]:
+        """The last ``episodes`` finished episodes and every one that ended with the earliest."""
+        if not self.finished:
+            return []
+        first_step = self.finished[-min(self.episodes, len(self.finished))][0]
+        start = len(self.finished) - min(self.episodes, len(self.finished))
+        while start > 0 and self.finished[start - 1][0] == first_step:
+            start -= 1
+        return self.finished[start:]
 
     def freeze(self, model: nn.Module) -> None:
-        """pi' := a frozen copy of ``model``, with P(pi') the mean of the recent returns."""
+        """pi' := a frozen copy of ``model``, with P(pi') by :meth:`performance`."""
         prior = copy.deepcopy(model).requires_grad_(False)
-        perf = float(np.mean(self.recent_returns)) if self.recent_returns else 0.0
-        self.priors.append((prior, perf))
+        self.priors.append((prior, self.performance()))
+        self.since_freeze = 0
+        self.finished = self._tail()  # all a later P can read of what has finished so far
 
     def modules(self) -> list[nn.Module]:
         return [p for p, _ in self.priors]
 
     def weights(self) -> np.ndarray:
         """alpha_pi' of each prior by Eq. (9), proactive or reactive: (n,)."""
-        return performance_based_alpha(np.array([perf for _, perf in self.priors]), self.mode)
+        return performance_based_alpha(np.array([perf for _, perf in self.priors]), self.mode,
+                                       self.tie)
 
     def state(self) -> dict[str, Any]:
         return {"priors": [(p.state_dict(), perf) for p, perf in self.priors],
-                "recent_returns": list(self.recent_returns)}
+                "finished_episodes": [list(e) for e in self.finished],
+                "since_freeze": self.since_freeze}
 
     def load(self, st: dict[str, Any], model: nn.Module) -> None:
         """Restore priors as copies of ``model`` holding the saved weights."""
@@ -198,4 +228,5 @@ class PriorPolicies:
             prior = copy.deepcopy(model).requires_grad_(False)
             prior.load_state_dict(sd)
             self.priors.append((prior, perf))
-        self.recent_returns = deque(st["recent_returns"], maxlen=self.episodes)
+        self.finished = [(int(s), float(r)) for s, r in st["finished_episodes"]]
+        self.since_freeze = int(st["since_freeze"])

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from divrepro.activity import cell_activity, late_active_share
+from divrepro.activity import PHASE, cell_activity, late_active_share
 from divrepro.paper import ATARI_PAPER_STEPS, METHOD_LABELS, MUJOCO_SPARSE_STEPS
 from divrepro.report.claims import (
     gridworld_cells,
@@ -233,7 +233,28 @@ def atari_claims(runs: list[Run]) -> list[Claim]:
             "atari", f"{label} discovers Freeway's reward faster than A2C", strata,
             f"first-point step (thousands), A2C minus {label}", 0,
             "the diversity term was inactive or not logged", budget, seeds, evidence))
+        # the secondary statistic (round 2's protocol): how much of the exploration phase's
+        # play scores, a seed's share of its episodes ending there with a point
+        shares = {m: np.array([scoring_share(r, b) for r in rs])
+                  for m, rs in (("a2c", base_runs), (div, div_runs))}
+        note = "; ".join(f"{METHOD_LABELS[m]} " + ", ".join(f"{v:.2f}" for v in shares[m])
+                         for m in ("a2c", div))
+        out.append(pooled_claim(
+            "atari", f"{label} scores in more of its exploration-phase episodes than A2C",
+            [(shares[div], shares["a2c"])] if active else [],
+            f"share of episodes scoring in the first {PHASE:.0%} of the budget, {label} minus "
+            "A2C", 2, "the diversity term was inactive or not logged", budget, seeds,
+            f"{label}: " + ("" if share is None else "active share ")
+            + _activity_note(div_runs, share, active) + f"; per seed: {note}"))
     return out
+
+
+def scoring_share(run: Run, budget: int) -> float:
+    """The share of the run's episodes ending in the exploration phase (the first PHASE of
+    ``budget``) with any reward (NaN if none ended there)."""
+    p = run.progress
+    early = p[p["step"] <= PHASE * budget]
+    return float((early["return"] > 0).mean()) if len(early) else float("nan")
 
 
 def summary_claims(runs: list[Run]) -> list[Claim]:

@@ -40,12 +40,14 @@ MIN_BUFFER_SIZE = 1_000
 class AtariOptions:
     """Atari's options; None keeps the config's own default (DQNConfig, A2CConfig, the
     NATURE_DQN preset). ``buffer_size``: the DQN family's replay in transitions (1M = about
-    7.1 GB); ``prior_target``: Div-A2C's pi' in Eq. (7), soft or argmax; ``precision``: both
+    7.1 GB); ``prior_target``: Div-A2C's pi' in Eq. (7), soft or argmax; ``prior_tie``: Eq.
+    (9) when every prior has the same P, middle or worst (A2CConfig); ``precision``: both
     families' training passes, fp32 or bf16 (core/precision.py)."""
 
     buffer_size: int | None = None
     prior_target: str | None = None
     precision: str | None = None
+    prior_tie: str | None = None
 
     def __post_init__(self) -> None:
         if self.buffer_size is not None and self.buffer_size < MIN_BUFFER_SIZE:
@@ -54,6 +56,9 @@ class AtariOptions:
         if self.prior_target is not None and self.prior_target not in a2c.PRIOR_TARGETS:
             raise UserError(f"unknown --prior-target {self.prior_target!r}; choose from "
                             f"{', '.join(a2c.PRIOR_TARGETS)}")
+        if self.prior_tie is not None and self.prior_tie not in a2c.PRIOR_TIES:
+            raise UserError(f"unknown --prior-tie {self.prior_tie!r}; choose from "
+                            f"{', '.join(a2c.PRIOR_TIES)}")
         if self.precision is not None and self.precision not in PRECISIONS:
             raise UserError(f"unknown --precision {self.precision!r}; choose from "
                             f"{', '.join(PRECISIONS)}")
@@ -103,7 +108,7 @@ class Atari(Section[AtariOptions]):
         # so that Eq. (7) is active in them too
         prior_every = 100 if updates >= 1_000 else max(1, updates // 10)
         return a2c.A2CConfig(method=method, total_steps=total_steps, prior_every=prior_every,
-                             **opts.fields(("prior_target", "precision")))
+                             **opts.fields(("prior_target", "prior_tie", "precision")))
 
     def member_bytes(self, cell: str, cfg: Any) -> int:
         """The DQN family's frame-once replay (one 84x84 byte frame and its Q' per step);

@@ -263,6 +263,12 @@ def test_freeway_claim_on_first_points_from_active_div_cells_only():
     assert float(pro.statistic.rsplit("p = ", 1)[1]) == pytest.approx(1 / 252, abs=0.002)
     rea = claims["Div-A2C (Rea) discovers Freeway's reward faster than A2C"]
     assert rea.verdict.startswith("not a test") and "(inactive)" in rea.evidence
+    # the secondary statistic: episodes ending in the first 30% (100K, 200K, 300K) that score:
+    # Pro 3/3, 2/3, 1/3, 0, 0 (mean 0.40), A2C none: +0.40
+    early = claims["Div-A2C (Pro) scores in more of its exploration-phase episodes than A2C"]
+    assert early.statistic.startswith("share of episodes scoring in the first 30% of the "
+                                      "budget, Div-A2C (Pro) minus A2C: +0.40")
+    assert "Div-A2C (Pro) 1.00, 0.67, 0.33, 0.00, 0.00" in early.evidence
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 4])
@@ -273,7 +279,7 @@ def test_a_claim_with_fewer_than_five_seeds_per_method_gets_no_verdict(n):
 
     runs = ([_freeway_run("div-a2c-pro", s, [1.0] * 10, 0.5) for s in range(n)]
             + [_freeway_run("a2c", s, [0.0] * 10) for s in range(5)])
-    (pro,) = [c for c in atari_claims(runs) if "(Pro)" in c.claim]
+    (pro,) = [c for c in atari_claims(runs) if "(Pro) discovers" in c.claim]
     assert pro.verdict == "undecided: fewer than 5 seeds per method" and pro.statistic == "-"
     assert "Vanilla-A2C none, none, none, none, none; Div-A2C (Pro) 100K" in pro.evidence
 

@@ -276,24 +276,66 @@ def test_div_dqn_stores_the_acting_q_even_on_random_steps():
     torch.testing.assert_close(batch["q_prior"], q, rtol=1e-5, atol=1e-6)
 
 
-def test_prior_performance_is_the_mean_of_the_last_five_returns():
-    """P(pi') (Eq. 9's input): the mean, not the max or the sum, of the last
-    ``performance_episodes`` returns when pi' is frozen; 0 before any episode ended."""
-    from divrepro.core.diversity_term import PriorPolicies
+def _a2c_trainer(**fields):
+    cfg = a2c.A2CConfig(total_steps=10**6, num_envs=4, prior_every=10**6, **fields)
+    return a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
 
-    model = torch.nn.Linear(2, 2)
-    priors = PriorPolicies(n=5, episodes=5, mode="reactive")
-    priors.freeze(model)
-    for ret in (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 10.0):
-        priors.record(ret)
-    priors.freeze(model)
-    assert [perf for _, perf in priors.priors] == [0.0, (3.0 + 4.0 + 5.0 + 6.0 + 10.0) / 5]
-    np.testing.assert_allclose(priors.weights(), [1.0, 0.0])  # Eq. 9 reactive: 1 - (P - min)/range
+
+def test_prior_performance_reads_every_episode_that_finished_while_it_acted():
+    """P(pi') (Eq. 9's input), fed through the trainer's episode log: Freeway's 16 envs end
+    their games in the same step, and only the 4th of them scored (Pro seed 1 of round 1,
+    whose point the old last-five rule dropped). Every episode since the previous freeze
+    counts; with fewer than five since then, the last five widened to every episode that
+    ended with the earliest of them; 0 before any episode ended."""
+    trainer = _a2c_trainer(method="div-a2c-pro")
+    priors = trainer.learner.priors
+    priors.freeze(trainer.learner.model)  # nothing finished yet
+    trainer.step = 65_472
+    for k in range(16):
+        trainer._log(1.0 if k == 3 else 0.0, 2_049)
+    priors.freeze(trainer.learner.model)
+    assert [perf for _, perf in priors.priors] == [0.0, 1 / 16]  # not 0: the point counts
+    # no episode since: the same whole batch again, not its last five
+    priors.freeze(trainer.learner.model)
+    assert priors.priors[-1][1] == 1 / 16
+    # two episodes since, at other steps: the last five reach into the batch, so all of it
+    for step, ret in ((70_000, 3.0), (71_000, 5.0)):
+        trainer.step = step
+        trainer._log(ret, 2_049)
+    priors.freeze(trainer.learner.model)
+    assert priors.priors[-1][1] == pytest.approx((1.0 + 3.0 + 5.0) / 18)
+    # seven since the last freeze: the mean of all seven (not the max, not the last five)
+    for k, ret in enumerate((1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 10.0)):
+        trainer.step = 80_000 + k
+        trainer._log(ret, 100)
+    priors.freeze(trainer.learner.model)
+    assert priors.priors[-1][1] == pytest.approx(31.0 / 7)
+    # and it survives a checkpoint: a restored learner computes the same next P
+    state = priors.state()
+    trainer.step = 90_000
+    trainer._log(2.0, 100)
+    again = _a2c_trainer(method="div-a2c-pro").learner.priors
+    again.load(state, trainer.learner.model)
+    again.record(2.0, 90_000)
+    assert again.performance() == priors.performance()
+
+
+@pytest.mark.parametrize(("tie", "pro", "rea"), [("middle", 0.0, 0.5), ("worst", 1.0, 1.0)])
+def test_prior_tie_rule_is_eq9_at_a_tie_and_is_recorded(tie, pro, rea):
+    from divrepro.diversity import performance_based_alpha
+
+    p = np.zeros(3)
+    assert performance_based_alpha(p, "proactive", tie).tolist() == [pro] * 3
+    assert performance_based_alpha(p, "reactive", tie).tolist() == [rea] * 3
+    cfg = ar.SECTION.config("Freeway", "div-a2c-pro", 1_000, ar.SECTION.options())
+    assert cfg.prior_tie == "worst"  # round 2's reading, in every run's config.json
+    with pytest.raises(ValueError, match="tie"):
+        a2c.A2CConfig(method="div-a2c-pro", prior_tie="best")
 
 
 def test_div_a2c_update_pushes_the_policy_away_from_its_prior():
     """Eq. 7's sign inside the learner: from the same weights and rollout, one update with
-    the term (reactive, one prior moved off pi: weight 0.5 by the tie rule) leaves pi farther
+    the term (reactive, one prior moved off pi: weight 1 by the tie rule) leaves pi farther
     from pi' in KL than the same update at alpha 0; flipping the term's sign would not."""
     from divrepro.core.config import DiversityConfig
     from divrepro.diversity import categorical_kl
@@ -319,14 +361,14 @@ def test_div_a2c_update_pushes_the_policy_away_from_its_prior():
     assert kl_after_one_update(5.0) > kl_after_one_update(0.0) * 1.001
 
 
-def test_div_a2c_with_tied_priors_has_no_proactive_term_and_its_diagnostics_say_so():
-    """Eq. 9's tie rule: every prior with the same P gives a proactive weight of 0, so the
-    term has no gradient (share 0), as on a game where no prior has scored yet."""
-    cfg = a2c.A2CConfig(method="div-a2c-pro", total_steps=10**6, num_envs=4, prior_every=10**6)
-    trainer = a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
+@pytest.mark.parametrize(("tie", "active"), [("middle", False), ("worst", True)])
+def test_div_a2c_with_tied_priors_and_its_diagnostics(tie, active):
+    """Eq. 9's tie rule, as on a game where no prior has scored yet (every P = 0): "middle"
+    gives every proactive weight 0, so the term has no gradient (share 0); "worst" gives
+    weight 1, and the term pushes."""
+    trainer = _a2c_trainer(method="div-a2c-pro", prior_tie=tie)
     g = torch.Generator().manual_seed(0)
     for _ in range(2):
-        # both with P = 0: no episode has ended yet
         trainer.learner.priors.freeze(trainer.learner.model)
         with torch.no_grad():  # moved off pi, so the KL is not 0
             for p in trainer.learner.priors.priors[-1][0].parameters():
@@ -334,7 +376,8 @@ def test_div_a2c_with_tied_priors_has_no_proactive_term_and_its_diagnostics_say_
     assert [perf for _, perf in trainer.learner.priors.priors] == [0.0, 0.0]
     trainer.learner.update(trainer.rollout(), trainer.step)
     w = trainer.learner.term.window.pop(0)
-    assert w["updates"] == 1 and w["grad_share"] == 0.0 and w["distance_mean"] > 1e-4
+    assert w["updates"] == 1 and w["distance_mean"] > 1e-4
+    assert (w["grad_share"] > 1e-3) if active else (w["grad_share"] == 0.0)
 
 
 @pytest.mark.parametrize("precision", PRECISIONS_TO_LEARN)
