@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from types import SimpleNamespace
 from typing import Annotated, Any
 
@@ -156,3 +157,36 @@ def _tune(section: Any, names: list[str], methods: list[str], seeds: list[int],
 
 def _fmt(x: object) -> str:
     return "-" if x is None or x != x else f"{float(x):.2f}"  # type: ignore[arg-type]
+
+
+@tune_app.command("choose")
+def tune_choose(
+    runs_dir: Annotated[Path, typer.Option(help="The runs directory given to divrepro tune.")]
+    = Path("runs"),
+    method: Annotated[list[str] | None, typer.Option(
+        help="Methods to choose for; repeatable. [default: every tuned method]")] = None,
+) -> None:
+    """The gridworld presets by Table 1 round 2's rule, over every tuned cell at once.
+
+    Per method: the setting with the best mean last-ten success over all its tuning runs
+    (active settings only for Div-DQN), ties to more runs finding the goal, then sooner
+    (REPRODUCE.md, "Table 1, round 2"). Writes pooled_<method>.csv and pooled.md beside the
+    cells, under <runs-dir>/tune/gridworld/."""
+    from divrepro.report.pooled_tuning import choose_pooled, pooled_frame, pooled_markdown
+    from divrepro.runs import atomic_write_text
+
+    root = runs_dir / "tune" / "gridworld"
+    found = sorted({p.name for p in root.glob("*/*") if p.is_dir()}) if root.is_dir() else []
+    methods = method or found
+    if not methods or any(m not in found for m in methods):
+        missing = ", ".join(sorted(set(methods) - set(found))) or "any method"
+        raise UserError(f"no tuning runs of {missing} under {root}")
+    parts = []
+    for m in methods:
+        df = pooled_frame(sorted(root.glob(f"*/{m}")))
+        chosen, active = choose_pooled(df, diversity=m.startswith("div-"))
+        df.to_csv(root / f"pooled_{m}.csv", index=False)
+        parts.append(pooled_markdown(df, m, chosen))
+        console.print(f"{m}: {chosen}{'' if active else ' (inactive)'}", markup=False)
+    atomic_write_text(root / "pooled.md", "\n".join(parts))
+    console.print(f"tables: {root / 'pooled.md'}", markup=False)

@@ -34,6 +34,14 @@ def test_tune_smoke_writes_members_and_sensitivity(tmp_path):
     table = pd.read_csv(method_dir / "sensitivity.csv")
     assert table["seeds"].tolist() == [2, 2] and table["active_share"].notna().all()
     assert (method_dir / "sensitivity.png").stat().st_size > 5_000
+    # round 2's pooled choice over every tuned cell (one here)
+    from support import cli
+
+    code, _, err = cli("tune", "choose", "--runs-dir", str(tmp_path))
+    assert code == 0, err
+    pooled = pd.read_csv(tmp_path / "tune" / "gridworld" / "pooled_div-dqn.csv")
+    assert pooled["runs"].tolist() == [2, 2] and pooled["cells"].tolist() == [1, 1]
+    assert "div-dqn: {" in err  # the console writes to stderr
     # a rerun trains nothing; the report leaves tuning runs out
     again = divrepro(*args)
     assert again.returncode == 0 and "resuming" not in again.stderr

@@ -26,3 +26,31 @@ def test_none_active_the_most_active_then_the_best_and_ties_go_to_the_first_row(
     assert knobs == {"clip_c": 0.1, "alpha_init": 0.1} and not active  # rows 1 and 2 tie
     with pytest.raises(ValueError, match="no finished"):
         choose_setting(_frame([np.nan] * 4, [None] * 4, [None] * 4), diversity=True)
+
+
+def _pooled(keeping, found, finding, active=None, shares=None):
+    n = len(keeping)
+    return pd.DataFrame({"lr": [1e-3 * (k + 1) for k in range(n)],
+                         "setting": [f"lr={k}" for k in range(n)], "runs": 9, "cells": 3,
+                         "keeping": keeping, "found_share": found, "finding": finding,
+                         "active": active or [None] * n,
+                         "active_share": shares or [None] * n})
+
+
+def test_round2_choice_keeping_first_then_finding_then_sooner():
+    from divrepro.report.pooled_tuning import choose_pooled
+
+    # keeping decides (0.9 beats 0.8 though it finds less)
+    assert choose_pooled(_pooled([0.8, 0.9], [1.0, 0.5], [0.1, 0.9]), False)[0] == {"lr": 0.002}
+    # equal to 3 decimals: more runs found the goal wins
+    assert choose_pooled(_pooled([0.9, 0.9004], [1.0, 0.5], [0.5, 0.1]), False)[0] == {
+        "lr": 0.001}
+    # and then the sooner (lower first-success fraction)
+    assert choose_pooled(_pooled([0.9, 0.9], [1.0, 1.0], [0.5, 0.2]), False)[0] == {"lr": 0.002}
+    # a diversity method: only active settings, whatever an inactive one scores
+    knobs, active = choose_pooled(_pooled([1.0, 0.1], [1.0, 1.0], [0.1, 0.1], [False, True],
+                                          [0.2, 0.9]), True)
+    assert knobs == {"lr": 0.002} and active
+    knobs, active = choose_pooled(_pooled([1.0, 0.1], [1.0, 1.0], [0.1, 0.1], [False, False],
+                                          [0.2, 0.4]), True)
+    assert knobs == {"lr": 0.002} and not active  # none active: the most active

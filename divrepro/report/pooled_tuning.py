@@ -1,0 +1,88 @@
+"""Table 1 round 2's tuning choice (REPRODUCE.md, "Table 1, round 2"): one preset per method
+and time-out convention, chosen over the tuning cells of every size together.
+
+Per setting, over all its tuning runs (3 sizes x 3 seeds): the mean *keeping* score
+(last-ten success), the share of runs that *found* the goal, their mean censored
+first-success fraction, and the median active share of the diversity term. The choice: the
+highest keeping score (to 3 decimals), for a diversity method among active settings only (or
+the most active if none is); ties to the higher found share, then the lower first-success
+fraction, then the directory name that sorts first.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from divrepro.activity import cell_activity
+from divrepro.core.knobs import KNOBS, setting_name
+from divrepro.report.load import load_run
+from divrepro.report.sensitivity import tuned_members
+from divrepro.report.two_claims import finding
+
+
+def pooled_frame(method_dirs: list[Path]) -> pd.DataFrame:
+    """One row per setting over every finished run under the ``<cell>/<method>/`` tuning
+    directories given (one per cell): its knobs, ``runs``, ``cells``, ``keeping`` (mean
+    last-ten success), ``found_share``, ``finding`` (mean first-success fraction),
+    ``active_share`` (median over the runs) and ``active``."""
+    rows: dict[str, dict[str, Any]] = {}
+    for method_dir in method_dirs:
+        for point, _seed, path in tuned_members(Path(method_dir)):
+            if not (path / "result.json").exists():
+                continue
+            run = load_run(path)
+            row = rows.setdefault(json.dumps(point, sort_keys=True),
+                                  {"point": point, "keep": [], "find": [], "share": [],
+                                   "cells": set()})
+            row["keep"].append(float(run.result["last10_success"]))
+            row["find"].append(finding(run))
+            row["share"].append(run.active_share)
+            row["cells"].add(Path(method_dir).parent.name)
+    out = []
+    for row in rows.values():
+        median, active = cell_activity(row["share"])
+        find = np.array(row["find"])
+        out.append({**row["point"], "setting": setting_name(row["point"]),
+                    "runs": len(row["keep"]), "cells": len(row["cells"]),
+                    "keeping": float(np.mean(row["keep"])),
+                    "found_share": float(np.mean(find < 1)), "finding": float(find.mean()),
+                    "active_share": median, "active": active})
+    return pd.DataFrame(out)
+
+
+def choose_pooled(df: pd.DataFrame, diversity: bool) -> tuple[dict[str, Any], bool]:
+    """The protocol's choice from :func:`pooled_frame`'s rows: (the setting's knobs, whether
+    it was active)."""
+    if df.empty:
+        raise ValueError("no finished tuning run to choose from")
+    rows = df
+    if diversity and (rows["active"] == True).any():  # noqa: E712 (a column of objects)
+        rows = rows[rows["active"] == True]  # noqa: E712
+    elif diversity:
+        rows = rows[rows["active_share"] == rows["active_share"].max()]
+    order = rows.assign(_keep=-rows["keeping"].round(3), _found=-rows["found_share"])
+    best = order.sort_values(["_keep", "_found", "finding", "setting"], kind="stable").iloc[0]
+    knobs = {k: best[k].item() if hasattr(best[k], "item") else best[k]
+             for k in df.columns if k in KNOBS and pd.notna(best[k])}
+    return knobs, bool(best["active"]) if diversity else True
+
+
+def pooled_markdown(df: pd.DataFrame, title: str, chosen: dict[str, Any]) -> str:
+    """The table of one method's settings, best first, the chosen one in bold."""
+    lines = [f"### {title}", "",
+             "| setting | runs (cells) | keeping: last-ten success | found the goal | "
+             "first-success fraction | active share |", "|---|---|---|---|---|---|"]
+    for _, r in df.sort_values(["keeping", "found_share"], ascending=False).iterrows():
+        knobs = {k: r[k] for k in r.index if k in KNOBS and pd.notna(r[k])}
+        mark = "**" if knobs == chosen else ""
+        share = r["active_share"]
+        share = "-" if share is None or share != share else f"{share:.2f}"
+        lines.append(f"| {mark}{r['setting']}{mark} | {r['runs']} ({r['cells']}) | "
+                     f"{r['keeping']:.3f} | {r['found_share']:.2f} | {r['finding']:.2f} | "
+                     f"{share} |")
+    return "\n".join(lines) + "\n"
