@@ -26,7 +26,15 @@ GAMES = {
 }
 FRAME_SKIP = 4
 STACK = 4
+STICKY_ACTIONS = 0.0  # repeat_action_probability: the NoFrameskip-v4 games of 2018
 CARTPOLE = "CartPole-v1"
+# everything AtariVectorEnv is given besides the game and the number of envs: the one home
+# of the frame conventions (sections/atari.env_spec records the ones a run's config names)
+ALE_SETTINGS: dict[str, Any] = {
+    "repeat_action_probability": STICKY_ACTIONS, "frameskip": FRAME_SKIP, "stack_num": STACK,
+    "img_height": 84, "img_width": 84, "grayscale": True, "maxpool": True, "noop_max": 30,
+    "episodic_life": False, "reward_clipping": False, "use_fire_reset": True,
+    "autoreset_mode": "SameStep"}
 
 
 def make_env(game: str, num_envs: int, seed: int) -> gym.vector.VectorEnv:
@@ -38,12 +46,8 @@ def make_env(game: str, num_envs: int, seed: int) -> gym.vector.VectorEnv:
     elif game in GAMES:
         from ale_py.vector_env import AtariVectorEnv
 
-        env = AtariVectorEnv(
-            GAMES[game], num_envs, num_threads=min(num_envs, os.cpu_count() or 1),
-            repeat_action_probability=0.0, frameskip=FRAME_SKIP, stack_num=STACK,
-            img_height=84, img_width=84, grayscale=True, maxpool=True, noop_max=30,
-            episodic_life=False, reward_clipping=False, use_fire_reset=True,
-            autoreset_mode="SameStep")
+        env = AtariVectorEnv(GAMES[game], num_envs,
+                             num_threads=min(num_envs, os.cpu_count() or 1), **ALE_SETTINGS)
     else:
         raise UserError(f"unknown game {game!r}; choose from {', '.join(GAMES)}")
     env.reset(seed=seed)

@@ -36,11 +36,13 @@ def per_reading(runs: list, frame: Callable[[list, str], pd.DataFrame]) -> pd.Da
                      ignore_index=True)
 
 
-def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True) -> list[Path]:
+def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True,
+                 figures_too: bool = True) -> list[Path]:
     """Read every finished run below ``runs_dir`` and write the report into ``out``.
 
     ``pages=False`` writes only ``tables/`` and ``figures/`` (how the committed copies at the
-    repository's top level are regenerated without touching its README.md).
+    repository's top level are regenerated without touching its README.md);
+    ``figures_too=False`` leaves the figures out (the golden test of the tables).
     """
     dirs = [Path(runs_dir)] if isinstance(runs_dir, (str, Path)) else [Path(d) for d in runs_dir]
     every = [run for d in dirs for run in find_runs(d, tuning=True)]
@@ -111,16 +113,17 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True) -> 
             written.append(tables_dir / name)
 
     images = []
-    for reading in readings(runs):  # Fig. 2 and the diversity evidence, per input reading
+    for reading in readings(runs) if figures_too else []:  # Fig. 2, the term's evidence
         part = [r for r in runs if r.section == "gridworld" and r.reading == reading]
         suffix = "" if reading == "scaled" else f"_{reading}"
         images += (figures.heatmaps(part, figs_dir, suffix)
                    + figures.learning_curves(part, figs_dir, suffix=suffix)
                    + figures.diversity_evidence(part, figs_dir, suffix=suffix)
                    + figures.seed_success(part, figs_dir, suffix=suffix))
-    images += (figures.mujoco_curves(runs, figs_dir)
-               + figures.mujoco_curves(runs, figs_dir, y="on_back_share")
-               + figures.atari_curves(runs, figs_dir))
+    if figures_too:
+        images += (figures.mujoco_curves(runs, figs_dir)
+                   + figures.mujoco_curves(runs, figs_dir, y="on_back_share")
+                   + figures.atari_curves(runs, figs_dir))
     written += images
 
     summary = summary_claims(runs)

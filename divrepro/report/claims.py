@@ -150,14 +150,11 @@ def stratified_permutation_p(strata: list[tuple[np.ndarray, np.ndarray]],
         return None
     rng = np.random.default_rng(0)
     observed = sum(a.mean() - b.mean() for a, b in strata)
-    count = 0
-    for _ in range(n_perm):
-        total = 0.0
-        for a, b in strata:
-            pooled = rng.permutation(np.concatenate([a, b]))
-            total += pooled[: len(a)].mean() - pooled[len(a):].mean()
-        count += total >= observed - 1e-12
-    return float(count / n_perm)
+    total = np.zeros(n_perm)
+    for a, b in strata:  # every permutation of a stratum at once: (n_perm, n_a + n_b)
+        pooled = rng.permuted(np.tile(np.concatenate([a, b]), (n_perm, 1)), axis=1)
+        total += pooled[:, : len(a)].mean(axis=1) - pooled[:, len(a):].mean(axis=1)
+    return float(np.mean(total >= observed - 1e-12))
 
 
 def claims_markdown(runs: list[Run]) -> str:

@@ -19,7 +19,7 @@ from divrepro.algos.dqn_trainer import FrameDQNTrainer
 from divrepro.core.errors import UserError
 from divrepro.core.precision import PRECISIONS
 from divrepro.core.trainer import Trainer
-from divrepro.envs.atari import CARTPOLE, GAMES, make_env
+from divrepro.envs.atari import CARTPOLE, FRAME_SKIP, GAMES, STICKY_ACTIONS, make_env
 from divrepro.paper import ATARI_PAPER_STEPS
 from divrepro.sections.base import Section, learning_starts_for
 
@@ -118,7 +118,7 @@ class Atari(Section[AtariOptions]):
         return min(cfg.buffer_size, cfg.total_steps) * (84 * 84 + 8 + 4 + 4 + 1 + 4 * 18)
 
     def env_spec(self, cell: str, opts: AtariOptions) -> dict[str, Any]:
-        return {"game": cell, "frame_skip": 4, "sticky_actions": 0.0}
+        return {"game": cell, "frame_skip": FRAME_SKIP, "sticky_actions": STICKY_ACTIONS}
 
     def run_spec(self, cell: str, method: str, seed: int, budget: str, cfg: Any,
                  opts: AtariOptions) -> dict[str, Any]:

@@ -258,3 +258,39 @@ def test_the_task_sizes_that_size_replays_are_the_envs():
         got = (env.observation_space.shape[0], env.action_space.shape[0])
         env.close()
         assert got == TASK_DIMS[task], task
+
+
+class _EndsAt(gym.Wrapper):
+    """Pendulum whose episode terminates (a real end, not a time-out) at step ``at``."""
+
+    def __init__(self, at: int) -> None:
+        super().__init__(gym.make("Pendulum-v1"))
+        self.at, self.t = at, 0
+
+    def reset(self, **kwargs):
+        self.t = 0
+        return self.env.reset(**kwargs)
+
+    def step(self, action):
+        obs, r, term, trunc, info = self.env.step(action)
+        self.t += 1
+        return obs, r, term or self.t == self.at, trunc, info
+
+
+def test_a_time_out_bootstraps_and_a_terminal_state_does_not():
+    """Pendulum's 200-step time limit is a truncation: the replay stores it as not terminal
+    (the critic's target bootstraps through it) with the episode's real last state; an
+    episode that terminates is stored as terminal."""
+    cfg = DDPGConfig(method="ddpg-ou", total_steps=1_000, learning_starts=1_000)
+    trainer = DDPGTrainer(cfg, lambda: gym.make("Pendulum-v1"), [0])
+    for _ in range(201):
+        trainer.advance()
+    assert trainer.episodes[0] == 1 and trainer.replay.terminated[0, :201].sum() == 0
+    # the time-out's next state is where the pendulum was (one step of it), not the reset
+    jump = np.abs(trainer.replay.next_obs[0, 199] - trainer.replay.obs[0, 199]).max()
+    assert jump < 1.0 and not np.allclose(trainer.replay.next_obs[0, 199],
+                                          trainer.replay.obs[0, 200])
+    ends = DDPGTrainer(cfg, lambda: _EndsAt(3), [0])
+    for _ in range(6):
+        ends.advance()
+    assert ends.replay.terminated[0, :6].tolist() == [0, 0, 1, 0, 0, 1]

@@ -1,0 +1,35 @@
+"""The golden report: `divrepro report` over the committed results/ rebuilds the committed
+tables/ exactly (every verdict kind, gzipped progress logs, all three sections), with the
+runs directories of REPRODUCE.md's regeneration command."""
+
+import re
+from pathlib import Path
+
+from divrepro.report.build import build_report
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def regeneration_dirs() -> list[Path]:
+    """The --runs-dir arguments of the command at the top of REPRODUCE.md."""
+    text = (ROOT / "REPRODUCE.md").read_text()
+    block = text[text.index("Every committed table and figure is regenerated"):]
+    block = block[block.index("```bash"):block.index("```", block.index("```bash") + 7)]
+    return [Path(d) for d in re.findall(r"--runs-dir (\S+)", block)]
+
+
+def test_report_over_the_committed_results_rebuilds_the_committed_tables(tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)  # the command runs from the repository's root (machines.md)
+    dirs = regeneration_dirs()
+    assert len(dirs) >= 7 and all(d.is_dir() for d in dirs)
+    assert any(p.suffix == ".gz" for p in dirs[0].rglob("progress.csv.gz"))
+    written = build_report(dirs, tmp_path, pages=False, figures_too=False)
+    tables = sorted(p.name for p in written if p.parent.name == "tables")
+    committed = sorted(p.name for p in (ROOT / "tables").iterdir())
+    assert tables == committed
+    for name in tables:
+        ours = (tmp_path / "tables" / name).read_text()
+        assert ours == (ROOT / "tables" / name).read_text(), name
+    verdicts = (ROOT / "tables" / "summary.csv").read_text()
+    for kind in ("supported", "contradicted", "inconclusive", "not a test", "undecided"):
+        assert kind in verdicts, kind  # every verdict kind is covered
