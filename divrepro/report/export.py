@@ -17,9 +17,11 @@ from divrepro.runs import atomic_save_npz, atomic_write_bytes
 
 def export_runs(runs_dir: Path, out: Path) -> int:
     """Copy every finished run below ``runs_dir`` (tuning runs and their sensitivity tables
-    and figures included) to the same relative path below ``out``."""
+    and figures, and `divrepro tune choose`'s pooled tables, included) to the same relative
+    path below ``out``."""
     runs = find_runs(runs_dir, tuning=True)
-    tables = [*Path(runs_dir).rglob("sensitivity.csv"), *Path(runs_dir).rglob("sensitivity.png")]
+    tables = [p for pattern in ("sensitivity.csv", "sensitivity.png", "pooled.md", "pooled_*.csv")
+              for p in Path(runs_dir).rglob(pattern)]
     for table in tables:
         dest = Path(out) / table.relative_to(runs_dir)
         dest.parent.mkdir(parents=True, exist_ok=True)

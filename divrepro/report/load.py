@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import json
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -120,7 +121,8 @@ def load_run(path: Path) -> Run:
         result = json.loads((path / "result.json").read_text())
         csv = path / "progress.csv"
         progress = pd.read_csv(csv if csv.exists() else path / "progress.csv.gz")
-    except (OSError, ValueError, KeyError, TypeError) as err:
+    except (OSError, EOFError, zlib.error, ValueError, KeyError, TypeError) as err:
+        # EOFError, zlib.error: a truncated or damaged progress.csv.gz
         raise UserError(f"malformed run directory {path}: {err}") from err
     missing = [c for c in PROGRESS_COLUMNS if c not in progress.columns]
     if missing:
