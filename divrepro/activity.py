@@ -63,6 +63,39 @@ def cap_share(progress: pd.DataFrame, total_steps: int, phase: float = PHASE) ->
     return float((updates * cap).sum() / updates.sum())
 
 
+SATURATED_MIN = 0.5  # a DDPG cell's actor counts as saturated at this median share (below)
+PINNED_MIN = 0.5  # ... and a Div cell's alpha as pinned at its cap at this median share
+
+
+def saturated_share(progress: pd.DataFrame, total_steps: int, phase: float = PHASE
+                    ) -> float | None:
+    """The mean over the exploration phase's episodes of ``saturated_share`` (the share of
+    the actor's action dimensions at its tanh bound, |a| > 0.99 a_max, algos/ddpg_trainer.py);
+    None for a run that logs none. Not part of the activity rule: a saturated actor (or an
+    alpha pinned at its cap, :func:`cap_share`) is flagged beside a verdict (REPRODUCE.md,
+    "MuJoCo, round 2")."""
+    if "saturated_share" not in progress.columns or not len(progress):
+        return None
+    rows = progress[progress["step"] <= phase * total_steps]
+    rows = progress.iloc[:1] if rows.empty else rows
+    shares = pd.to_numeric(rows["saturated_share"], errors="coerce").dropna()
+    return None if shares.empty else float(shares.mean())
+
+
+def cell_flags(saturated: list[float | None], capped: list[float | None]) -> list[str]:
+    """A cell's flags from its seeds' exploration-phase shares: "actor saturated" when the
+    median saturated share is at least SATURATED_MIN, "alpha pinned at its cap" when the
+    median cap share is at least PINNED_MIN (seeds without the column are left out)."""
+    flags = []
+    known = [s for s in saturated if s is not None]
+    if known and np.median(known) >= SATURATED_MIN:
+        flags.append("actor saturated")
+    known = [c for c in capped if c is not None]
+    if known and np.median(known) >= PINNED_MIN:
+        flags.append("alpha pinned at its cap")
+    return flags
+
+
 LATE = 0.1  # the end of training: the last 10% of env steps, where the goal is to be kept
 
 

@@ -132,7 +132,9 @@ def rebuild(run: dict[str, Any]) -> tuple[Any, str, Any, int]:
                             # runs before the option had round 1's tie rule
                             prior_tie=None if dqn else agent.get("prior_tie", "middle"))
     else:
-        opts = section.options()
+        from divrepro.sections.mujoco import MujocoOptions
+
+        opts = MujocoOptions(network=run.get("network", "round1"))
     return section, cell_of(run), opts, int(agent["total_steps"])
 
 

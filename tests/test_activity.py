@@ -56,3 +56,18 @@ def test_gradient_share_by_hand(members):
     b = torch.tensor([[3.0, 0.0], [4.0, 0.0]])
     share = gradient_share((y * a).sum()[None], (y * b).sum()[None], y)
     assert share.tolist() == pytest.approx([5.0 / (2 ** 0.5 + 5.0)])
+
+
+def test_saturation_and_pinned_flags_by_hand():
+    import pandas as pd
+
+    from divrepro.activity import cell_flags, saturated_share
+
+    # ten episodes over 1,000 steps: the exploration phase (first 30%) is the first three
+    p = pd.DataFrame({"step": [100 * k for k in range(1, 11)],
+                      "saturated_share": [0.9, 0.6, 0.3] + [0.0] * 7})
+    assert saturated_share(p, 1_000) == pytest.approx(0.6)
+    assert saturated_share(p.drop(columns="saturated_share"), 1_000) is None
+    assert cell_flags([0.6, 0.7, 0.1], [0.0, 0.0, 0.0]) == ["actor saturated"]
+    assert cell_flags([0.1, 0.2, 0.9], [0.95, 0.5, 0.2]) == ["alpha pinned at its cap"]
+    assert cell_flags([None, None], [None, None]) == []

@@ -45,7 +45,16 @@ def test_rebuild_gives_back_each_sections_cell_and_options(tmp_path):
            "agent": {"total_steps": 500, "prior_target": "soft", "precision": "fp32"}}
     section, cell, opts, steps = rebuild(run)
     assert (section.name, cell, steps) == ("atari", "Freeway", 500)
-    assert opts == AtariOptions(prior_target="soft", precision="fp32")
+    # a run from before --prior-tie ran round 1's tie rule
+    assert opts == AtariOptions(prior_target="soft", precision="fp32", prior_tie="middle")
+    run["agent"]["prior_tie"] = "worst"
+    assert rebuild(run)[2].prior_tie == "worst"
+    from divrepro.sections.mujoco import MujocoOptions
+
+    mujoco = {"section": "mujoco", "env": {"task": "SparseReacher"}, "method": "ddpg-ou",
+              "agent": {"total_steps": 1_000}}
+    assert rebuild(mujoco)[2] == MujocoOptions("round1")  # no "network": round 1's
+    assert rebuild({**mujoco, "network": "baselines"})[2] == MujocoOptions("baselines")
 
 
 def test_verify_cli_exits_0_when_identical_and_names_the_cpus(tmp_path):

@@ -3,7 +3,13 @@
 One learner for E seeds at once (E = 1 is the single-seed path), as dqn.py; the training loop
 is ddpg_trainer.py. Methods:
 - ``ddpg-ou``: Eq. (2) actor, OU noise on actions (Lillicrap et al. 2016).
-- ``ddpg-param``: adaptive parameter-space noise on a layer-normalised actor (Plappert et al.).
+- ``ddpg-param``: adaptive parameter-space noise (Plappert et al.).
+
+Every method runs on the network and schedule of OpenAI Baselines' DDPG (2018), on which the
+paper built its baselines: layer norm in actor and critic, observation normalisation, critic
+L2 1e-2, 50 gradient steps per 100 env steps (``layer_norm``, ``obs_norm``, ``critic_l2``,
+``train_steps`` per ``rollout_steps``); the section's ``round1`` network turns them off, as
+the first two reproductions ran (layer norm for parameter noise only, one update per step).
 - ``ddpg-div-dis`` / ``ddpg-div-linear``: Eq. (6), L = -Q(s, pi(s)) - alpha clip(MSE(pi(s), a')),
   with a' the action stored in the replay, alpha by Eq. (8) or linearly; no action noise.
 """
@@ -23,6 +29,7 @@ from divrepro.core.diversity_term import DiversityTerm
 from divrepro.core.flat import FlatParams, soft_update
 from divrepro.core.members import member_configs
 from divrepro.core.nets import EnsembleMLP, seed_generators
+from divrepro.core.obs_norm import RunningObsNorm
 from divrepro.core.optim import LeanAdam
 from divrepro.diversity import action_mse
 
@@ -51,7 +58,13 @@ class DDPGConfig(MethodConfig):
     ou_dt: float = 1e-2
     param_sigma_init: float = 0.2
     param_delta: float = 0.2
-    param_adapt_every: int = 50
+    param_adapt_every: int = 50  # updates between two adaptations of parameter noise
+    # OpenAI Baselines' DDPG network and schedule (baselines/ddpg/main.py, training.py, 2018)
+    layer_norm: bool = True
+    obs_norm: bool = True
+    critic_l2: float = 1e-2  # on the critic's hidden weights, as Baselines' critic_l2_reg
+    rollout_steps: int = 100  # env steps of a cycle (nb_rollout_steps) ...
+    train_steps: int = 50  # ... then this many updates (nb_train_steps)
     div: DiversityConfig = field(
         default_factory=lambda: DiversityConfig(alpha_max=100.0, delta=0.04, clip_c=0.5))
 
@@ -59,9 +72,9 @@ class DDPGConfig(MethodConfig):
         super().__post_init__()
         check_ranges(self, positive=("batch_size", "buffer_size",
                                      "param_delta", "param_sigma_init", "param_adapt_every",
-                                     "ou_dt"),
+                                     "ou_dt", "rollout_steps", "train_steps"),
                      non_negative=("actor_lr", "critic_lr", "learning_starts", "ou_sigma",
-                                   "ou_theta"),
+                                   "ou_theta", "critic_l2"),
                      unit=("gamma", "tau"))
 
 
@@ -87,6 +100,12 @@ def critic_loss(q: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     return ((target - q) ** 2).mean(dim=-1)
 
 
+def critic_l2_penalty(weights: list[torch.Tensor], scale: float) -> torch.Tensor:
+    """scale * sum(w^2) / 2 over the critic's hidden weight matrices, per member (Baselines'
+    critic_l2_reg through tf's l2_regularizer): E x (in, out) each -> (E,)."""
+    return 0.5 * scale * sum((w * w).sum(dim=(1, 2)) for w in weights)
+
+
 def actor_loss(q_pi: torch.Tensor) -> torch.Tensor:
     """L_actor = -E_s[Q(s, pi(s))] (Eq. 2). (E, B) -> (E,)."""
     return -q_pi.mean(dim=-1)
@@ -107,7 +126,7 @@ class DDPGLearner:
         self.members = member_configs(cfg, self.n, members)
         self.param_delta = np.array([m.param_delta for m in self.members])
         self.device = torch.device(device)
-        ln = cfg.method == "ddpg-param"
+        ln = cfg.layer_norm
         a_sizes, c_sizes = [obs_dim, *cfg.hidden, act_dim], [obs_dim + act_dim, *cfg.hidden, 1]
         ga, gc = seed_generators(seeds, rng.INIT), seed_generators(seeds, rng.CRITIC_INIT)
         self.actor = EnsembleMLP(a_sizes, ga, layer_norm=ln)
@@ -133,6 +152,9 @@ class DDPGLearner:
         self.critic_opt = LeanAdam(list(self.critic.parameters()), lr=cfg.critic_lr,
                                    flat=self.online.segment(1))
         self.term = DiversityTerm(self.members, self.device)
+        self.obs_norm = RunningObsNorm(self.n, obs_dim, self.device) if cfg.obs_norm else None
+        # the critic's hidden weights, for its L2 penalty (not the output layer, no biases)
+        self.critic_hidden = [layer.weight for layer in self.critic.layers[:-1]]
         self.param_sigma = np.full(self.n, cfg.param_sigma_init)
         self.param_distance = np.full(self.n, np.nan)  # perturbed vs plain actor (adaptation)
         self.updates = 0
@@ -147,9 +169,13 @@ class DDPGLearner:
     def q(self, net: EnsembleMLP, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
         return net.forward(torch.cat([obs, act], dim=-1)).squeeze(-1)
 
+    def norm(self, obs: torch.Tensor) -> torch.Tensor:
+        """The networks' input: ``obs`` normalised when ``obs_norm`` (core/obs_norm.py)."""
+        return obs if self.obs_norm is None else self.obs_norm(obs)
+
     @torch.no_grad()
     def act(self, obs: np.ndarray, perturbed: bool) -> np.ndarray:
-        x = torch.from_numpy(obs).unsqueeze(1).to(self.device)
+        x = self.norm(torch.from_numpy(obs).unsqueeze(1).to(self.device))
         return self.pi(self.perturbed if perturbed else self.actor, x).squeeze(1).cpu().numpy()
 
     @torch.no_grad()
@@ -169,17 +195,19 @@ class DDPGLearner:
 
     def update(self, batch: dict[str, torch.Tensor], step: int) -> None:
         cfg = self.cfg
+        obs, next_obs = self.norm(batch["obs"]), self.norm(batch["next_obs"])
         with torch.no_grad():
-            q_next = self.q(self.critic_target, batch["next_obs"],
-                            self.pi(self.actor_target, batch["next_obs"]))
+            q_next = self.q(self.critic_target, next_obs, self.pi(self.actor_target, next_obs))
             y = batch["rewards"] + cfg.gamma * (1.0 - batch["terminated"]) * q_next
-        loss_c = critic_loss(self.q(self.critic, batch["obs"], batch["actions"]), y)
+        loss_c = critic_loss(self.q(self.critic, obs, batch["actions"]), y)
+        if cfg.critic_l2:
+            loss_c = loss_c + critic_l2_penalty(self.critic_hidden, cfg.critic_l2)
         self.critic_opt.zero_grad()
         backward(loss_c, self._ones)  # = loss_c.sum().backward(): members' losses summed
         self.critic_opt.step()
 
-        pi = self.pi(self.actor, batch["obs"])
-        loss_a = actor_loss(self.q(self.critic, batch["obs"], pi))
+        pi = self.pi(self.actor, obs)
+        loss_a = actor_loss(self.q(self.critic, obs, pi))
         if self.term.active:  # Eq. (6): -Q(s, pi(s)) - alpha E[clip(MSE(pi(s), a'), c)]
             distance = action_mse(pi, batch["actions"])  # prior actions a' from the replay
             loss_a = self.term.loss(loss_a, distance, pi, step, self.updates)
@@ -192,6 +220,7 @@ class DDPGLearner:
 
     @torch.no_grad()
     def adapt_param_noise(self, obs: torch.Tensor) -> None:
+        obs = self.norm(obs)
         d = action_rms_distance(self.pi(self.perturbed, obs), self.pi(self.actor, obs))
         self.param_distance = d.cpu().numpy().astype(np.float64)
         self.param_sigma = adapt_param_sigma(self.param_sigma, self.param_distance,

@@ -17,12 +17,19 @@ from divrepro.core.trainer import Trainer
 from divrepro.envs.posture import POSTURE_COLUMNS, has_torso, on_back, torso_pitch
 from divrepro.envs.state import env_state, load_env_state
 
+SATURATED = 0.99  # |a| / a_max above this: the actor's tanh is at its bound
+
 
 class DDPGTrainer(Trainer):
-    """E = len(seeds) copies of ``make_env()``: act, store, one update per step."""
+    """E = len(seeds) copies of ``make_env()``: act, store; every ``rollout_steps`` env steps
+    (once learning has started), ``train_steps`` updates (Baselines' cycle; 1 and 1 in the
+    ``round1`` network: one update per step)."""
 
-    # the posture columns are empty except on the half-cheetahs (envs/posture.py)
-    columns = with_diagnostics((*PROGRESS_COLUMNS[:-1], *POSTURE_COLUMNS, PROGRESS_COLUMNS[-1]))
+    # the posture columns are empty except on the half-cheetahs (envs/posture.py);
+    # saturated_share: the share of the episode's action dimensions the actor put at its
+    # tanh bound (before exploration noise), every method
+    columns = with_diagnostics((*PROGRESS_COLUMNS[:-1], *POSTURE_COLUMNS, "saturated_share",
+                                PROGRESS_COLUMNS[-1]))
     _NETS = ("actor", "actor_target", "perturbed", "critic", "critic_target")
 
     def __init__(self, cfg: DDPGConfig, make_env: Callable[[], gym.Env], seeds: list[int],
@@ -51,6 +58,8 @@ class DDPGTrainer(Trainer):
         self.episodes = np.zeros(n, dtype=np.int64)
         self.torso = has_torso(self.envs[0])
         self.ep_on_back = np.zeros(n, dtype=np.int64)  # steps of the episode spent on its back
+        self.ep_saturated = np.zeros(n)  # summed per step: share of action dims at the bound
+        self.act_max = float(np.max(space.high))
         self.param = cfg.method == "ddpg-param"
         if self.param:
             self._perturb(np.arange(n))
@@ -63,6 +72,7 @@ class DDPGTrainer(Trainer):
     def advance(self) -> None:
         cfg, learner, space, step = self.cfg, self.learner, self.space, self.step
         actions = learner.act(self.obs, perturbed=self.param)
+        self.ep_saturated += (np.abs(actions) > SATURATED * self.act_max).mean(axis=1)
         if cfg.method == "ddpg-ou":
             self.ou = ou_step(self.ou, cfg.ou_theta, self.ou_sigma, cfg.ou_dt,
                               self.streams["ou"].next())
@@ -74,6 +84,8 @@ class DDPGTrainer(Trainer):
         term = np.array([r[2] for r in results])
         done = term | np.array([r[3] for r in results])
         self.replay.add(self.obs, actions, reward, next_obs, term)
+        if learner.obs_norm is not None:  # Baselines: updated with every observation stored
+            learner.obs_norm.update(self.obs)
         self.ep_return += reward
         self.ep_length += 1
         self.ep_hits |= reward > 0
@@ -83,13 +95,18 @@ class DDPGTrainer(Trainer):
         self.obs = next_obs
         if done.any():
             self._end_episodes(step, done)
-        if step >= cfg.learning_starts:
-            batch = self.replay.sample(self.streams["replay"].next())
-            if learner.device.type != "cpu":
-                batch = {k: v.to(learner.device, non_blocking=True) for k, v in batch.items()}
-            learner.update(batch, step)
-            if self.param and step % cfg.param_adapt_every == 0:
-                learner.adapt_param_noise(batch["obs"])
+        if step >= cfg.learning_starts and (step + 1) % cfg.rollout_steps == 0:
+            for _ in range(cfg.train_steps):
+                batch = self.replay.sample(self.streams["replay"].next())
+                if learner.device.type != "cpu":
+                    batch = {k: v.to(learner.device, non_blocking=True)
+                             for k, v in batch.items()}
+                learner.update(batch, step)
+                # every param_adapt_every-th update, from the first: Baselines' interval of
+                # 50 train steps is the first update of each cycle (and with one update per
+                # step, from step 1,000, every 50th step as before)
+                if self.param and (learner.updates - 1) % cfg.param_adapt_every == 0:
+                    learner.adapt_param_noise(batch["obs"])
         self.step = step + 1
 
     def _end_episodes(self, step: int, done: np.ndarray) -> None:
@@ -104,12 +121,15 @@ class DDPGTrainer(Trainer):
                 "step": step + 1, "episode": int(self.episodes[k]),
                 "return": float(self.ep_return[k]), "length": int(self.ep_length[k]),
                 "success": int(self.ep_hits[k]), "epsilon": None, **diversity,
-                **self._posture(k), "wall_time": round(self.wall(), 3),
+                **self._posture(k),
+                "saturated_share": round(float(self.ep_saturated[k] / self.ep_length[k]), 4),
+                "wall_time": round(self.wall(), 3),
             })
             self.obs[k] = self.envs[k].reset()[0]
             self.ou[k] = 0.0
         self.ep_return[done], self.ep_length[done], self.ep_hits[done] = 0.0, 0, False
         self.ep_on_back[done] = 0
+        self.ep_saturated[done] = 0.0
         if self.param:
             self._perturb(idx)
 
@@ -147,7 +167,9 @@ class DDPGTrainer(Trainer):
                 "obs": self.obs.copy(), "ou": self.ou.copy(),
                 "ep_return": self.ep_return.copy(), "ep_length": self.ep_length.copy(),
                 "ep_hits": self.ep_hits.copy(),
-                "ep_on_back": self.ep_on_back.copy(), "episodes": self.episodes.copy()}
+                "ep_on_back": self.ep_on_back.copy(), "episodes": self.episodes.copy(),
+                "ep_saturated": self.ep_saturated.copy(),
+                **({} if L.obs_norm is None else L.obs_norm.state())}
 
     def load_seed_state(self, ps: dict[str, Any], shared: dict[str, Any]) -> None:
         L = self.learner
@@ -177,6 +199,10 @@ class DDPGTrainer(Trainer):
         # a checkpoint from before the posture columns has no count: the episode under way
         # logs no share (-1) rather than one counted over part of its steps
         self.ep_on_back = np.array(ps.get("ep_on_back", np.full(len(self.seeds), -1)))
+        # checkpoints from before the saturation column count the episode from here
+        self.ep_saturated = np.array(ps.get("ep_saturated", np.zeros(len(self.seeds))))
+        if L.obs_norm is not None:
+            L.obs_norm.load(ps)
 
     def close(self) -> None:
         for e in self.envs:

@@ -17,6 +17,7 @@ from divrepro.algos.ddpg import DDPGConfig
 from divrepro.algos.ddpg_trainer import DDPGTrainer
 from divrepro.bench.gridworld import BenchRow, sb3_rate
 from divrepro.core.numerics import bench_keys
+from divrepro.sections.mujoco import ROUND1_NETWORK
 
 ENV_ID = "HalfCheetah-v5"
 
@@ -24,7 +25,11 @@ ENV_ID = "HalfCheetah-v5"
 def time_divrepro_ddpg(method: str, n_seeds: int, steps: int, warmup: int,
                        threads: int = 1) -> BenchRow:
     torch.set_num_threads(threads)
-    cfg = DDPGConfig(method=method, total_steps=warmup + steps, learning_starts=warmup)
+    # like for like with SB3's DDPG below: one update per env step, no observation
+    # normalisation or critic L2 (the round1 network; the baselines network does half the
+    # updates, so its steps/s are not SB3's work)
+    cfg = DDPGConfig(method=method, total_steps=warmup + steps, learning_starts=warmup,
+                     **ROUND1_NETWORK, layer_norm=method == "ddpg-param")
     trainer = DDPGTrainer(cfg, lambda: gym.make(ENV_ID), list(range(n_seeds)))
     trainer.run(until=warmup)
     start = time.perf_counter()

@@ -32,6 +32,7 @@ from divrepro.cli.options import (
     GRID_CELLS,
     MUJOCO_METHODS,
     MUJOCO_TASKS,
+    NETWORK_HELP,
     directory,
     named_cells,
     run_options,
@@ -160,10 +161,13 @@ def gridworld(
 @app.command()
 @run_options(3, 10_000)
 @named_cells("--task", MUJOCO_TASKS, MUJOCO_METHODS, device="auto")
-def mujoco(cells: SimpleNamespace, run: SimpleNamespace) -> None:
+def mujoco(cells: SimpleNamespace, run: SimpleNamespace,
+           network: Annotated[str, typer.Option(help=NETWORK_HELP)] = "baselines") -> None:
     """Fig. 5: DDPG with OU noise, parameter noise and Div-DDPG on MuJoCo tasks (Sec. 4.4)."""
+    from divrepro.sections.mujoco import MujocoOptions
+
     train_named("mujoco", "--task", cells, run, "Average return over the last ten episodes",
-                "{:.2f}")
+                "{:.2f}", MujocoOptions(network=network))
 
 
 def train_named(section_name: str, flag: str, cells: SimpleNamespace, run: SimpleNamespace,

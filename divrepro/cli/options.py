@@ -112,6 +112,10 @@ def named_cells(flag: str, names_help: str, methods_help: str, device: str) -> O
 
 MUJOCO_TASKS = ("HalfCheetah, Humanoid, Pusher, Thrower, Striker, SparseReacher or "
                 "SparseHalfCheetah; repeatable. [default: SparseHalfCheetah, SparseReacher]")
+NETWORK_HELP = ("The DDPG network and schedule of every method: baselines (OpenAI Baselines' DDPG "
+                "of 2018: layer norm, observation normalisation, critic L2 1e-2, 50 updates "
+                "per 100 env steps) or round1 (as the first reproductions ran: layer norm for "
+                "parameter noise only, one update per step). Recorded in config.json.")
 MUJOCO_METHODS = ("ddpg-ou, ddpg-param, ddpg-div-linear or ddpg-div-dis; repeatable. "
                   "[default: all four]")
 ATARI_GAMES = ("Freeway, Venture, MontezumaRevenge, Alien, Qbert, Frostbite, Enduro or "

@@ -22,6 +22,7 @@ from divrepro.cli.options import (
     LAUNCH,
     MUJOCO_METHODS,
     MUJOCO_TASKS,
+    NETWORK_HELP,
     named_cells,
     run_options,
 )
@@ -69,15 +70,19 @@ def sweep_gridworld(cells: SimpleNamespace, run: SimpleNamespace,
 @LAUNCH
 @run_options(3, 10_000, runs_help=SHARED)
 @named_cells("--task", MUJOCO_TASKS, MUJOCO_METHODS, device="cpu")
-def sweep_mujoco(cells: SimpleNamespace, run: SimpleNamespace, launch: SimpleNamespace) -> None:
+def sweep_mujoco(cells: SimpleNamespace, run: SimpleNamespace, launch: SimpleNamespace,
+                 network: Annotated[str, typer.Option(help=NETWORK_HELP)] = "baselines"
+                 ) -> None:
     """Every (task, method) cell of Fig. 5 that exists: skipped, resumed or trained."""
     from divrepro.launch import section_tasks
+    from divrepro.sections.mujoco import MujocoOptions
 
     check_sweep_args(launch, run.checkpoint_every)
-    pairs, seed_list = named_selection("mujoco", "--task", cells, run)
+    opts = MujocoOptions(network=network)
+    pairs, seed_list = named_selection("mujoco", "--task", cells, run, opts)
     run_sweep("mujoco", section_tasks("mujoco", pairs, seed_list, run.budget, run.steps,
-                                      run.runs_dir.resolve(), run.checkpoint_every, cells.device),
-              launch)
+                                      run.runs_dir.resolve(), run.checkpoint_every, cells.device,
+                                      opts), launch)
 
 
 @sweep_app.command("atari")

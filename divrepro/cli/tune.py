@@ -17,7 +17,14 @@ from divrepro.cli.common import (
     make_progress,
     named_selection,
 )
-from divrepro.cli.options import GRID_CELLS, MUJOCO_METHODS, MUJOCO_TASKS, named_cells, run_options
+from divrepro.cli.options import (
+    GRID_CELLS,
+    MUJOCO_METHODS,
+    MUJOCO_TASKS,
+    NETWORK_HELP,
+    named_cells,
+    run_options,
+)
 from divrepro.core.errors import UserError
 
 tune_app = typer.Typer(help="Tune a method's settings on tuning seeds (1000 and up).",
@@ -72,19 +79,21 @@ def tune_gridworld(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = No
 @run_options(3, 10_000, runs_help=RUNS_HELP)
 @named_cells("--task", MUJOCO_TASKS, MUJOCO_METHODS, device="cpu")
 def tune_mujoco(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = None,
-                setting: Setting = None) -> None:
+                setting: Setting = None,
+                network: Annotated[str, typer.Option(help=NETWORK_HELP)] = "baselines") -> None:
     """Every setting of a grid x tuning seeds per MuJoCo task, with sensitivity tables.
 
     Members differing only in the diversity settings, OU sigma or param_delta train as one
     ensemble; sensitivity tables and figures under <runs-dir>/tune/mujoco/<task>/<method>/."""
-    from divrepro.sections.mujoco import SECTION
+    from divrepro.sections.mujoco import SECTION, MujocoOptions
 
     knobs = _points(grid, setting)
-    pairs, seeds = named_selection("mujoco", "--task", cells, _tuning_selection(run),
+    opts = MujocoOptions(network=network)
+    pairs, seeds = named_selection("mujoco", "--task", cells, _tuning_selection(run), opts,
                                    check=_grid_check(SECTION, knobs))
     names = list(dict.fromkeys(c for c, _ in pairs))
     methods = list(dict.fromkeys(m for _, m in pairs))
-    _tune(SECTION, names, methods, seeds, run, knobs, SECTION.options(), cells.device,
+    _tune(SECTION, names, methods, seeds, run, knobs, opts, cells.device,
           "last-10 success (last-10 return on a dense task)")
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -14,7 +15,7 @@ from divrepro.core.errors import UserError
 from divrepro.core.knobs import apply_point
 from divrepro.core.replay import replay_bytes
 from divrepro.paper import MUJOCO_SPARSE_STEPS
-from divrepro.sections.base import NoOptions, Section, learning_starts_for
+from divrepro.sections.base import Section, learning_starts_for
 
 # Thrower and Striker: gymnasium dropped them; ours are in divrepro/envs/arm_tasks.py.
 TASKS = {
@@ -34,25 +35,50 @@ TASK_DIMS = {"HalfCheetah": (17, 6), "Humanoid": (348, 17), "Pusher": (23, 7),
 # the sparse tasks' budgets from Fig. 5 (divrepro/paper.py); 1M for the dense tasks
 PAPER_STEPS = MUJOCO_SPARSE_STEPS
 
-# The settings each method runs with: what `divrepro tune mujoco` chose on SparseReacher's
-# tuning seeds 1000-1002 (REPRODUCE.md, "Div-DDPG with its term switched on"). Keys are
-# DDPGConfig's (and its DiversityConfig's) field names (core/knobs.py); config.json records
-# the result.
-PRESETS: dict[str, dict[str, Any]] = {
-    "ddpg-div-dis": {"delta": 0.6, "clip_c": 4.0},
-    "ddpg-div-linear": {"alpha_init": 1.0, "clip_c": 4.0},
-    "ddpg-param": {"param_delta": 0.1},
-    "ddpg-ou": {"ou_sigma": 0.5},
+# The two networks and training schedules (``--network``): ``baselines``, OpenAI Baselines'
+# DDPG of 2018 for every method (DDPGConfig's defaults: layer norm, observation normalisation,
+# critic L2 1e-2, 50 updates per 100 env steps), and ``round1``, as the first reproductions
+# ran (layer norm for parameter noise only, one update per step).
+NETWORKS = ("baselines", "round1")
+ROUND1_NETWORK: dict[str, Any] = {"obs_norm": False, "critic_l2": 0.0, "rollout_steps": 1,
+                                  "train_steps": 1}
+
+# The settings each method runs with, per network: what `divrepro tune mujoco` chose on
+# SparseReacher's tuning seeds 1000-1002 for round 1 (REPRODUCE.md, "Div-DDPG with its term
+# switched on"); the baselines network keeps DDPGConfig's defaults until its tuning (round 2)
+# has chosen. Keys are DDPGConfig's (and its DiversityConfig's) field names (core/knobs.py);
+# config.json records the result.
+PRESETS: dict[str, dict[str, dict[str, Any]]] = {
+    "round1": {
+        "ddpg-div-dis": {"delta": 0.6, "clip_c": 4.0},
+        "ddpg-div-linear": {"alpha_init": 1.0, "clip_c": 4.0},
+        "ddpg-param": {"param_delta": 0.1},
+        "ddpg-ou": {"ou_sigma": 0.5},
+    },
+    "baselines": {},
 }
 
 
-class Mujoco(Section[NoOptions]):
+@dataclass(frozen=True)
+class MujocoOptions:
+    """``network``: baselines (the default) or round1 (NETWORKS)."""
+
+    network: str = "baselines"
+
+    def __post_init__(self) -> None:
+        if self.network not in NETWORKS:
+            raise UserError(f"unknown --network {self.network!r}; choose from "
+                            f"{', '.join(NETWORKS)}")
+
+
+class Mujoco(Section[MujocoOptions]):
     name = "mujoco"
     methods = METHODS
     default_methods = METHODS
     default_cells = ("SparseHalfCheetah", "SparseReacher")
     cell_names = tuple(TASKS)
     default_seeds = 3
+    options_type = MujocoOptions
 
     def steps(self, budget: str, cell: str) -> int:
         """``paper``: 1M steps for the dense tasks, 200K SparseHalfCheetah, 100K SparseReacher;
@@ -63,12 +89,15 @@ class Mujoco(Section[NoOptions]):
         if cell not in TASKS:
             raise UserError(f"unknown task {cell!r}; choose from {', '.join(TASKS)}")
 
-    def config(self, cell: str, method: str, total_steps: int, opts: NoOptions
+    def config(self, cell: str, method: str, total_steps: int, opts: MujocoOptions
                ) -> DDPGConfig:
-        """DDPGConfig's defaults with the method's tuned preset (PRESETS)."""
+        """DDPGConfig's defaults on the network ``opts.network``, with the method's tuned
+        preset for it (PRESETS)."""
+        network = ({} if opts.network == "baselines"
+                   else {**ROUND1_NETWORK, "layer_norm": method == "ddpg-param"})
         cfg = DDPGConfig(method=method, total_steps=total_steps,
-                         learning_starts=learning_starts_for(total_steps))
-        return apply_point(cfg, PRESETS.get(method, {}))
+                         learning_starts=learning_starts_for(total_steps), **network)
+        return apply_point(cfg, PRESETS[opts.network].get(method, {}))
 
     def member_bytes(self, cell: str, cfg: DDPGConfig) -> int:
         """A seed's replay (capped at the budget, as the trainer caps it) and its env."""
@@ -76,11 +105,18 @@ class Mujoco(Section[NoOptions]):
         replay = replay_bytes(min(cfg.buffer_size, cfg.total_steps), obs_dim, action_dim=act_dim)
         return replay + 2**20  # about a MiB for the env and the five small networks
 
-    def env_spec(self, cell: str, opts: NoOptions) -> dict[str, Any]:
+    def run_spec(self, cell: str, method: str, seed: int, budget: str, cfg: DDPGConfig,
+                 opts: MujocoOptions) -> dict[str, Any]:
+        """The base spec plus ``network`` for the baselines network (a run without it ran on
+        round1's, as every run before 2026-12-18 did)."""
+        spec = super().run_spec(cell, method, seed, budget, cfg, opts)
+        return spec if opts.network == "round1" else {**spec, "network": opts.network}
+
+    def env_spec(self, cell: str, opts: MujocoOptions) -> dict[str, Any]:
         return {"id": TASKS[cell], "task": cell}
 
     def make_trainer(self, cell: str, cfg: DDPGConfig, seeds: list[int],
-                     device: torch.device, opts: NoOptions,
+                     device: torch.device, opts: MujocoOptions,
                      members: list[DDPGConfig] | None = None) -> DDPGTrainer:
         """``members``: one config per seed when they differ (a tuning grid, core/members.py)."""
         return DDPGTrainer(cfg, lambda: gym.make(TASKS[cell]), seeds, device=device,

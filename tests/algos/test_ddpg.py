@@ -88,17 +88,19 @@ def test_every_method_runs_on_sparse_reacher(method):
 
 
 @pytest.mark.parametrize(("method", "delta", "expected"), [
-    ("ddpg-div-dis", 1e9, 1.01 ** 200),  # E[D] < delta on every update: x1.01 (Eq. 8)
-    ("ddpg-div-dis", -1.0, 0.99 ** 200),  # E[D] > delta: x0.99
+    ("ddpg-div-dis", 1e9, 1.01 ** 100),  # E[D] < delta on every update: x1.01 (Eq. 8)
+    ("ddpg-div-dis", -1.0, 0.99 ** 100),  # E[D] > delta: x0.99
     ("ddpg-div-linear", 0.04, 1.0 - 299 / 300)])  # linear from 1 to 0 over the run
 def test_div_ddpg_alpha_follows_its_rule_inside_the_learner(method, delta, expected):
-    """300 steps, updates from step 100: 200 updates, the last at step 299."""
+    """300 steps, learning from step 100, Baselines' schedule: 50 updates after each 100 env
+    steps, so two cycles (after steps 199 and 299), 100 updates, the last at step 299."""
     from dataclasses import replace
 
     cfg = DDPGConfig(method=method, total_steps=300, learning_starts=100)
     cfg = replace(cfg, div=replace(cfg.div, delta=delta, alpha_init=1.0))
     trainer = DDPGTrainer(cfg, lambda: gym.make("divrepro/SparseReacher-v0"), [0, 1])
     trainer.run()
+    assert trainer.learner.updates == 100
     assert trainer.learner.term.alpha == pytest.approx([expected] * 2, rel=1e-9)
     assert np.isfinite(trainer.learner.term.last_distance).all()
     trainer.close()
@@ -132,9 +134,9 @@ def test_div_ddpg_update_pushes_the_actor_away_from_the_prior_actions():
     than the same update without the term moves it."""
     from divrepro.algos.ddpg import action_mse
 
-    def ratio(alpha: float) -> float:
+    def ratio(alpha: float, **fields: bool) -> float:
         learner, batch = _div_learner_and_batch(alpha, clip_c=10.0, actor_lr=1e-3,
-                                                critic_lr=1e-3)
+                                                critic_lr=1e-3, **fields)
         obs, prior = batch["obs"], batch["actions"]
 
         def distance() -> float:
@@ -146,7 +148,10 @@ def test_div_ddpg_update_pushes_the_actor_away_from_the_prior_actions():
         return distance() / before
 
     pushed, plain = ratio(100.0), ratio(0.0)
-    assert pushed > 1.02 and pushed > plain + 0.02, (pushed, plain)  # measured 1.044 vs 1.015
+    assert pushed > plain + 0.01, (pushed, plain)  # measured 1.173 vs 1.158 (Adam: one lr)
+    # on round 1's network (no layer norm) the push is larger: measured 1.044 vs 1.016
+    pushed, plain = ratio(100.0, layer_norm=False), ratio(0.0, layer_norm=False)
+    assert pushed > 1.02 and pushed > plain + 0.02, (pushed, plain)
 
 
 def test_mujoco_cli_smoke_and_report(tmp_path):
@@ -227,24 +232,29 @@ def test_div_ddpg_progress_carries_the_diagnostics_and_baselines_leave_them_empt
         rows = _train(cfg, "divrepro/SparseReacher-v0", [0])[0]
         last = rows[-1]
         if method == "ddpg-div-dis":
-            assert last["updates"] == 50  # one 50-step episode of updates per window
-            assert 0.0 < last["grad_share"] < 1.0 and math.isfinite(last["distance_mean"])
+            # Baselines' schedule: 50 updates after steps 199 and 299; those of step 199 fall
+            # in the window of the episode that ends at step 249, those of 299 in none yet
+            (window,) = [r for r in rows if r["updates"]]
+            assert window["updates"] == 50 and window["step"] == 250
+            assert 0.0 < window["grad_share"] < 1.0 and math.isfinite(window["distance_mean"])
         else:
             assert "grad_share" not in last
 
 
 def test_mujoco_configs_carry_the_tuned_presets():
     from divrepro.core.knobs import KNOBS
-    from divrepro.sections.mujoco import PRESETS, SECTION
+    from divrepro.sections.mujoco import PRESETS, SECTION, MujocoOptions
 
-    for method, point in PRESETS.items():
-        cfg = SECTION.config("SparseReacher", method, 1_000, SECTION.options())
-        for knob, value in point.items():
-            field = KNOBS[knob][0]
-            got = getattr(cfg.div, field[4:]) if field.startswith("div.") else getattr(cfg, field)
-            assert got == value, (method, knob)
+    for network, presets in PRESETS.items():
+        for method, point in presets.items():
+            cfg = SECTION.config("SparseReacher", method, 1_000, MujocoOptions(network))
+            for knob, value in point.items():
+                field = KNOBS[knob][0]
+                got = (getattr(cfg.div, field[4:]) if field.startswith("div.")
+                       else getattr(cfg, field))
+                assert got == value, (network, method, knob)
     assert SECTION.config("SparseReacher", "ddpg-div-dis", 1_000,
-                          SECTION.options()).div.delta == 0.6
+                          MujocoOptions("round1")).div.delta == 0.6
 
 
 def test_the_task_sizes_that_size_replays_are_the_envs():
