@@ -119,9 +119,11 @@ def rebuild(run: dict[str, Any]) -> tuple[Any, str, Any, int]:
         opts: Any = GridworldOptions(
             obs=env.get("obs", "scaled"), goal=tuple(env["goal"]) if "goal" in env else None,
             max_steps=None if limit == default_max_steps(env["size"]) else limit,
-            timeout_terminal=bool(env.get("timeout_terminal", False)))
-        if opts.obs != run.get("preset", opts.obs):
-            raise UserError(f"preset {run['preset']!r} is not the input reading {opts.obs!r}")
+            timeout_terminal=bool(env.get("timeout_terminal", False)),
+            preset="round2" if str(run.get("preset", "")).startswith("round2") else "round1")
+        if opts.preset_name != run.get("preset", opts.preset_name):
+            raise UserError(f"preset {run['preset']!r} does not match the run's input reading "
+                            f"{opts.obs!r} and time-outs")
     elif run["section"] == "atari":
         from divrepro.sections.atari import AtariOptions
 

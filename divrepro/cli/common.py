@@ -224,7 +224,8 @@ def gridworld_selection(
     methods = choose("--method", cells.method, SECTION.methods, list(SECTION.default_methods))
     check_budget(run.budget)
     check_steps(run.steps)
-    opts = GridworldOptions(obs=cells.obs, timeout_terminal=timeouts_terminal(cells.timeouts))
+    opts = GridworldOptions(obs=cells.obs, timeout_terminal=timeouts_terminal(cells.timeouts),
+                            preset=cells.preset)
     seed_list = resolve_seeds(run.seeds, run.seed, SECTION.default_seeds)
     if check is not None:
         check([(c, m) for c in names for m in methods], opts)

@@ -98,6 +98,11 @@ GRID_CELLS = OptionGroup("cells", (
              "target bootstraps) or terminal (a terminal state, no bootstrap: how OpenAI "
              "Baselines' DQN of 2018 stored it, the paper's baseline conditions). Recorded "
              "in config.json.")], "bootstrap"),
+    ("preset", Annotated[str, typer.Option(
+        help="Whose tuned settings: round2 (Table 1 round 2's, tuned on the sparse cells of "
+             "every size; the scaled reading), round1 (tuned at 50x50, 2026-12-14), or latest "
+             "(round 2's where it has tuned the reading and time-outs, else round 1's).")],
+     "latest"),
 ))
 
 

@@ -70,6 +70,8 @@ def tune_gridworld(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = No
     from divrepro.sections.gridworld import SECTION
 
     knobs = _points(grid, setting)
+    if cells.preset == "latest":  # tuning starts from round 1's presets (every run so far)
+        cells = SimpleNamespace(**{**vars(cells), "preset": "round1"})
     names, methods, seeds, opts = gridworld_selection(cells, _tuning_selection(run),
                                                       check=_grid_check(SECTION, knobs))
     _tune(SECTION, names, methods, seeds, run, knobs, opts, "cpu", "last-10 success")

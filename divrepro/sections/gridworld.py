@@ -30,9 +30,10 @@ SIZES = GRIDWORLD_SIZES
 METHODS = GRIDWORLD_METHODS
 OBS_ENCODINGS = ("scaled", "raw")
 
-# The settings each method runs with under each input reading: what `divrepro tune` chose on
-# the tuning seeds (REPRODUCE.md, "Tuning protocol"); a method not listed keeps DQNConfig's
-# defaults. Keys are DQNConfig's (and its DiversityConfig's) field names (core/knobs.py).
+# The settings each method runs with: what `divrepro tune` chose on the tuning seeds. Keys are
+# DQNConfig's (and its DiversityConfig's) field names (core/knobs.py); a method not listed
+# keeps DQNConfig's defaults. Round 1 (REPRODUCE.md, "Tuning protocol"): one preset per input
+# reading, tuned at 50x50 only; config.json records its name as the reading.
 PRESETS: dict[str, dict[str, dict[str, Any]]] = {
     "scaled": {  # tuned on deceptive-50, seeds 1000-1002
         "dqn": {"lr": 1e-4, "exploration_fraction": 0.3},
@@ -45,6 +46,11 @@ PRESETS: dict[str, dict[str, dict[str, Any]]] = {
         "div-dqn": {"rule": "fixed", "alpha_init": 0.1, "clip_c": 0.01},
     },
 }
+# Round 2 (REPRODUCE.md, "Table 1, round 2"): the scaled reading, one preset per time-out
+# convention, chosen over the sparse cells of every size (`divrepro tune choose`); recorded
+# as "round2-scaled" or "round2-scaled-terminal". A convention not listed is not tuned yet.
+PRESETS_ROUND2: dict[str, dict[str, dict[str, Any]]] = {}
+PRESET_ROUNDS = ("latest", "round1", "round2")
 
 
 @dataclass(frozen=True)
@@ -55,7 +61,9 @@ class GridworldOptions:
     ``obs``: scaled (coordinates in [-1, 1]) or raw; ``goal``: (row, col), default the far
     corner; ``max_steps``: the time limit, default 4 x size; ``timeout_terminal``: a time-out
     ends the episode without a bootstrap; ``gamma``: the discount, default DQNConfig's;
-    ``study``: (study, variant) of a side study, recorded in config.json.
+    ``study``: (study, variant) of a side study, recorded in config.json; ``preset``: whose
+    tuned settings (round1, round2, or latest: round 2's where it has tuned this reading and
+    convention, else round 1's).
     """
 
     obs: str = "scaled"
@@ -64,10 +72,44 @@ class GridworldOptions:
     timeout_terminal: bool = False
     gamma: float | None = None
     study: tuple[str, str] | None = None
+    preset: str = "latest"
 
     def __post_init__(self) -> None:
         if self.obs not in OBS_ENCODINGS:
             raise UserError(f"unknown --obs {self.obs!r}; choose scaled or raw")
+        if self.preset not in PRESET_ROUNDS:
+            raise UserError(f"unknown --preset {self.preset!r}; choose from "
+                            f"{', '.join(PRESET_ROUNDS)}")
+
+    @property
+    def convention(self) -> str:
+        """The time-out convention: terminal or bootstrap (--timeouts)."""
+        return "terminal" if self.timeout_terminal else "bootstrap"
+
+    @property
+    def preset_round(self) -> str:
+        """round1 or round2: ``preset`` with latest resolved."""
+        if self.preset != "latest":
+            return self.preset
+        tuned = self.obs == "scaled" and self.convention in PRESETS_ROUND2
+        return "round2" if tuned else "round1"
+
+    @property
+    def preset_name(self) -> str:
+        """What config.json records: round 1's reading, or round 2's name."""
+        if self.preset_round == "round1":
+            return self.obs
+        return f"round2-{self.obs}" + ("-terminal" if self.timeout_terminal else "")
+
+    def preset_settings(self, method: str) -> dict[str, Any]:
+        """The method's tuned settings under this preset."""
+        if self.preset_round == "round1":
+            return PRESETS.get(self.obs, {}).get(method, {})
+        if self.obs != "scaled" or self.convention not in PRESETS_ROUND2:
+            raise UserError(f"round 2 has not tuned the {self.obs} reading with time-outs "
+                            f"{self.convention} (REPRODUCE.md, 'Table 1, round 2'); use "
+                            "--preset round1")
+        return PRESETS_ROUND2[self.convention].get(method, {})
         if self.max_steps is not None and self.max_steps < 1:
             raise UserError(f"max_steps must be at least 1, got {self.max_steps}")
 
@@ -115,11 +157,11 @@ class Gridworld(Section[GridworldOptions]):
 
     def config(self, cell: str, method: str, total_steps: int, opts: GridworldOptions
                ) -> DQNConfig:
-        """DQNConfig's defaults with the method's preset for the input reading ``opts.obs``;
+        """DQNConfig's defaults with the method's preset (``opts.preset_settings``);
         ``opts.gamma`` overrides the discount (the baseline-gap study)."""
         cfg = DQNConfig(method=method, total_steps=total_steps,
                         learning_starts=learning_starts_for(total_steps))
-        cfg = apply_point(cfg, PRESETS.get(opts.obs, {}).get(method, {}))
+        cfg = apply_point(cfg, opts.preset_settings(method))
         return cfg if opts.gamma is None else replace(cfg, gamma=opts.gamma)
 
     def env_spec(self, cell: str, opts: GridworldOptions) -> dict[str, Any]:
@@ -138,10 +180,11 @@ class Gridworld(Section[GridworldOptions]):
 
     def run_spec(self, cell: str, method: str, seed: int, budget: str, cfg: DQNConfig,
                  opts: GridworldOptions) -> dict[str, Any]:
-        """The base spec plus ``preset``: the input reading whose tuned settings (PRESETS)
-        the run used; ``study`` marks a run of a side study (gridworld_gap.py), which no
-        Table 1 reads."""
-        spec = {**super().run_spec(cell, method, seed, budget, cfg, opts), "preset": opts.obs}
+        """The base spec plus ``preset``: whose tuned settings the run used (round 1's input
+        reading, or round2-...: GridworldOptions.preset_name); ``study`` marks a run of a
+        side study (gridworld_gap.py), which no Table 1 reads."""
+        spec = {**super().run_spec(cell, method, seed, budget, cfg, opts),
+                "preset": opts.preset_name}
         if opts.study is None:
             return spec
         return {**spec, "study": {"name": opts.study[0], "variant": opts.study[1]}}

@@ -45,7 +45,8 @@ def variant_options(name: str) -> GridworldOptions:
 
     if name not in VARIANTS:
         raise KeyError(f"unknown variant {name!r}; choose from {', '.join(VARIANTS)}")
-    return GridworldOptions(**VARIANTS[name][1], study=(STUDY, name))
+    # the study measured round 1's DQN (its preset), whatever a later round tunes
+    return GridworldOptions(**VARIANTS[name][1], study=(STUDY, name), preset="round1")
 
 
 def run_variant(runs_dir: Path, name: str, seeds: list[int], budget: str,

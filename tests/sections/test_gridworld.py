@@ -35,3 +35,29 @@ def test_lone_seed_reproduces_its_row_of_a_five_seed_cell(tmp_path, method):
         # the final networks and Adam moments too, bit for bit, and no two seeds alike
         assert read_learner_digest(alone[0].path) == read_learner_digest(batched[k].path)
     assert len({read_learner_digest(o.path) for o in batched}) == 5
+
+
+def test_presets_by_round_and_convention(monkeypatch):
+    """`--preset latest` is round 2's where it has tuned the reading and time-outs, round 1's
+    elsewhere; config.json records which; an untuned round 2 is one UserError."""
+    from divrepro.core.errors import UserError
+    from divrepro.sections import gridworld as gw
+
+    monkeypatch.setattr(gw, "PRESETS_ROUND2", {"bootstrap": {"dqn": {"lr": 1e-3}}})
+    boot = gw.GridworldOptions()
+    assert (boot.preset_round, boot.preset_name) == ("round2", "round2-scaled")
+    assert gw.SECTION.config("sparse-50", "dqn", 1_000, boot).lr == 1e-3
+    term = gw.GridworldOptions(timeout_terminal=True)
+    assert (term.preset_round, term.preset_name) == ("round1", "scaled")  # not tuned yet
+    assert gw.GridworldOptions(obs="raw").preset_name == "raw"
+    r1 = gw.GridworldOptions(preset="round1")
+    assert gw.SECTION.config("sparse-50", "dqn", 1_000, r1).lr == gw.PRESETS["scaled"]["dqn"]["lr"]
+    with pytest.raises(UserError, match="round 2 has not tuned"):
+        gw.SECTION.config("sparse-50", "dqn", 1_000,
+                          gw.GridworldOptions(timeout_terminal=True, preset="round2"))
+    spec = gw.SECTION.run_spec("sparse-50", "dqn", 0, "paper",
+                               gw.SECTION.config("sparse-50", "dqn", 1_000, boot), boot)
+    assert spec["preset"] == "round2-scaled"
+    from divrepro.verify import rebuild
+
+    assert rebuild(spec)[2].preset_round == "round2"

@@ -16,7 +16,8 @@ from divrepro.sections import gridworld_gap as gap
 def test_variant_options_are_what_the_variant_names():
     from divrepro.sections.gridworld import GridworldOptions
 
-    assert gap.variant_options("table1") == GridworldOptions(study=("baseline-gap", "table1"))
+    assert gap.variant_options("table1") == GridworldOptions(study=("baseline-gap", "table1"),
+                                                             preset="round1")
     opts = gap.variant_options("raw-baselines-2018")
     assert opts.obs == "raw" and opts.gamma == 1.0 and opts.timeout_terminal is True
     with pytest.raises(KeyError, match="unknown variant"):
