@@ -49,6 +49,12 @@ class Run:
             "round2") else "")
 
     @property
+    def network(self) -> str:
+        """A MuJoCo run's DDPG network: ``baselines``, or ``round1`` for a run that records
+        none (every run before 2026-12-18)."""
+        return str(self.spec.get("network", "round1"))
+
+    @property
     def budget_steps(self) -> int:
         """The run's env-step budget (its config's ``total_steps``; result.json's ``steps``
         for a run that records no config of that shape)."""

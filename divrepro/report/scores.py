@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from divrepro.activity import CELL_ACTIVE_MIN, cell_activity
+from divrepro.activity import CELL_ACTIVE_MIN, cell_activity, saturated_share
 from divrepro.paper import ATARI_REFERENCE, METHOD_LABELS
 from divrepro.report.load import Run
 from divrepro.stats import LAST_EPISODES, running_last_k_mean
@@ -35,23 +35,29 @@ def final_scores(runs: list[Run], section: str) -> pd.DataFrame:
                      "active": run.active_share,
                      "on_back": _ends_on_back(run),
                      "sparse": sparse,
-                     "first_reward": first_reward_step(run) if sparse else np.nan})
+                     "first_reward": first_reward_step(run) if sparse else np.nan,
+                     "network": run.network if section == "mujoco" else "-",
+                     # exploration-phase shares: the actor at its tanh bound, alpha at its cap
+                     "saturated": saturated_share(run.progress, run.budget_steps),
+                     "cap": run.cap_share})
     if not rows:
         return pd.DataFrame()
     df = pd.DataFrame(rows)
     # one row per budget too: a short run and a paper-budget run of a cell are not one sample
-    out = df.groupby([key, "method", "steps"], sort=True).agg(
+    out = df.groupby([key, "network", "method", "steps"], sort=True).agg(
         seeds=("seed", "count"), episodes=("episodes", "sum"),
         mean=("last10", "mean"), sd=("last10", "std"), median=("last10", "median"),
         success=("success", "mean"), during=("during", "mean"),
         active_share=("active", _median_share),
         on_back=("on_back", "sum"), on_back_logged=("on_back", "count"),
         sparse=("sparse", "all"), found=("first_reward", "count"),
-        first_reward=("first_reward", "median")).reset_index()
+        first_reward=("first_reward", "median"),
+        saturated=("saturated", _median_known), cap=("cap", _median_known)).reset_index()
     out["label"] = out["method"].map(lambda m: METHOD_LABELS.get(m, m))
-    out.insert(2, "seeds", out.pop("seeds"))  # seeds before steps, as the tables always had
-    if section != "mujoco":  # the torso is MuJoCo's
-        out = out.drop(columns=["on_back", "on_back_logged"])
+    if section != "mujoco":  # the torso, the network and the actor's bound are MuJoCo's
+        out = out.drop(columns=["on_back", "on_back_logged", "network", "saturated", "cap"])
+    # seeds right after the method, before steps, as the tables always had
+    out.insert(list(out.columns).index("method") + 1, "seeds", out.pop("seeds"))
     return out
 
 
@@ -63,6 +69,12 @@ SPARSE_GAMES = ("Freeway", "Venture", "MontezumaRevenge")
 def _sparse(cell: str) -> bool:
     """Whether a task or game has a reward to discover: the sparse MuJoCo tasks, SPARSE_GAMES."""
     return cell.startswith("Sparse") or cell in SPARSE_GAMES
+
+
+def _median_known(values: pd.Series) -> float:
+    """The median over the seeds that logged the value (NaN if none did)."""
+    known = [float(v) for v in values if v is not None and v == v]
+    return float(np.median(known)) if known else np.nan
 
 
 def _median_share(shares: pd.Series) -> float:
@@ -102,26 +114,33 @@ def scores_markdown(df: pd.DataFrame, section: str) -> str:
         return ""
     key = CELL_KEY[section]
     mujoco = section == "mujoco"
-    head = [f"| {key} | method | seeds | steps/seed | mean last-10 return | sd | median |"
-            " mean during training |" + (" last-10 success |" if mujoco else "")
-            + " active share |" + (" seeds ending on their back |" if mujoco else "")
+    head = [f"| {key} |" + (" network |" if mujoco else "") + " method | seeds | steps/seed |"
+            " mean last-10 return | sd | median | mean during training |"
+            + (" last-10 success |" if mujoco else "") + " active share |"
+            + (" saturated actor | alpha at its cap | seeds ending on their back |"
+               if mujoco else "")
             + " seeds finding the reward (median step of the first) |"]
-    head.append("|" + "---|" * (12 if mujoco else 10))
+    head.append("|" + "---|" * (15 if mujoco else 10))
     for r in df.itertuples():
         def fmt(v: float) -> str:
             return "-" if v is None or not np.isfinite(v) else f"{v:.2f}"
 
-        line = (f"| {getattr(r, key)} | {r.label} | {r.seeds} | {r.steps:,} | {fmt(r.mean)} | "
-                f"{fmt(r.sd)} | {fmt(r.median)} | {fmt(r.during)} |")
+        net = f" {NETWORK_LABELS.get(r.network, r.network)} |" if mujoco else ""
+        line = (f"| {getattr(r, key)} |{net} {r.label} | {r.seeds} | {r.steps:,} | "
+                f"{fmt(r.mean)} | {fmt(r.sd)} | {fmt(r.median)} | {fmt(r.during)} |")
         if mujoco:
             line += f" {fmt(r.success)} |"
         line += f" {_share(r.active_share)} |"
         if mujoco:
+            line += f" {fmt(r.saturated)} | {fmt(r.cap)} |"
             line += (f" {int(r.on_back)} of {r.on_back_logged} |" if r.on_back_logged
                      else " - |")
         line += f" {_found(r.found, r.seeds, r.first_reward)} |" if r.sparse else " - |"
         head.append(line)
     return "\n".join(head)
+
+
+NETWORK_LABELS = {"round1": "round 1", "baselines": "Baselines"}
 
 
 def _found(found: int, seeds: int, first: float) -> str:

@@ -7,7 +7,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from divrepro.activity import PHASE, cell_activity, late_active_share
+from divrepro.activity import (
+    PHASE,
+    cell_activity,
+    cell_flags,
+    late_active_share,
+    saturated_share,
+)
 from divrepro.paper import ATARI_PAPER_STEPS, METHOD_LABELS, MUJOCO_SPARSE_STEPS
 from divrepro.report.claims import (
     gridworld_cells,
@@ -136,36 +142,57 @@ DDPG_BASELINES = {"ddpg-ou": "DDPG with OU noise", "ddpg-param": "DDPG with para
 
 def mujoco_claims(runs: list[Run]) -> list[Claim]:
     """Each Div-DDPG variant against each baseline on the sparse tasks at the paper's budget,
-    pooled over the tasks with runs of both whose Div cell was active (stratified bootstrap CI
-    of the last-ten success difference, and the permutation p)."""
-    cells: dict[tuple[str, str], list[Run]] = {}
+    per DDPG network (round 1's or Baselines'), as two claims pooled over the tasks with runs
+    of both whose Div cell was active (stratified bootstrap CI and permutation p): *finding*
+    a reward (the first rewarded episode's step / budget, 1 if none; baseline minus Div) and
+    *keeping* it (last-ten success, Div minus baseline). The flags of activity.cell_flags
+    (a saturated actor, alpha pinned at its cap) are shown beside."""
+    cells: dict[tuple[str, str, str], list[Run]] = {}
     for r in runs:
         task = r.spec["env"].get("task")
         if r.section == "mujoco" and int(r.result.get("steps", 0)) == MUJOCO_SPARSE.get(task):
-            cells.setdefault((task, r.method), []).append(r)
+            cells.setdefault((r.network, task, r.method), []).append(r)
     out = []
-    for div, div_label in DIV_DDPG.items():
-        for base, base_label in DDPG_BASELINES.items():
-            tasks = sorted(t for t in MUJOCO_SPARSE if (t, div) in cells and (t, base) in cells)
-            if not tasks:
-                continue
-            strata, tested, notes = [], [], []
-            for t in tasks:
-                share, active = cell_activity([r.active_share for r in cells[(t, div)]])
-                notes.append(f"{t} " + _activity_note(cells[(t, div)], share, active))
-                if active:
-                    tested.append(t)
-                    strata.append(tuple(_successes(cells[(t, m)]) for m in (div, base)))
-            shown = tested or tasks  # what the verdict rests on; every task when none is active
-            n = min(len(cells[(t, m)]) for t in shown for m in (div, base))
-            claim = f"{div_label} succeeds more often than {base_label} on the sparse tasks"
-            budget = ", ".join(f"{t} {MUJOCO_SPARSE[t]:,}" for t in shown) + " steps per seed"
-            evidence = "active share " + "; ".join(notes)
-            out.append(pooled_claim("mujoco", claim, strata,
-                                    f"last-10 success, {div_label} minus baseline", 2,
-                                    "the diversity term was inactive or not logged", budget,
-                                    f"{n} per cell", evidence))
+    for network in sorted({k[0] for k in cells}):
+        where = " (round 1's network)" if network == "round1" else ""
+        for div, div_label in DIV_DDPG.items():
+            for base, base_label in DDPG_BASELINES.items():
+                tasks = sorted(t for t in MUJOCO_SPARSE if (network, t, div) in cells
+                               and (network, t, base) in cells)
+                if not tasks:
+                    continue
+                keep, find, tested, notes = [], [], [], []
+                for t in tasks:
+                    div_runs, base_runs = cells[(network, t, div)], cells[(network, t, base)]
+                    share, active = cell_activity([r.active_share for r in div_runs])
+                    flags = cell_flags([saturated_share(r.progress, r.budget_steps)
+                                        for r in div_runs], [r.cap_share for r in div_runs])
+                    notes.append(f"{t} " + _activity_note(div_runs, share, active)
+                                 + "".join(f"; flagged: {f}" for f in flags))
+                    if active:
+                        tested.append(t)
+                        keep.append((_successes(div_runs), _successes(base_runs)))
+                        find.append((_first_fractions(base_runs), _first_fractions(div_runs)))
+                shown = tested or tasks  # what the verdict rests on; every task if none active
+                n = min(len(cells[(network, t, m)]) for t in shown for m in (div, base))
+                budget = ", ".join(f"{t} {MUJOCO_SPARSE[t]:,}" for t in shown) + " steps per seed"
+                evidence = "active share " + "; ".join(notes)
+                for claim, strata, what in (
+                        (f"{div_label} finds the sparse reward sooner than {base_label}{where}",
+                         find, f"first-reward fraction, {base_label} minus {div_label}"),
+                        (f"{div_label} succeeds more often than {base_label} on the sparse "
+                         f"tasks (last ten episodes){where}", keep,
+                         f"last-10 success, {div_label} minus baseline")):
+                    out.append(pooled_claim("mujoco", claim, strata, what, 2,
+                                            "the diversity term was inactive or not logged",
+                                            budget, f"{n} per cell", evidence))
     return out
+
+
+def _first_fractions(runs: list[Run]) -> np.ndarray:
+    """Each run's first rewarded episode's env step / budget, 1.0 for a run with none (n,)."""
+    return np.array([1.0 if np.isnan(step := first_reward_step(r)) else
+                     min(step / r.budget_steps, 1.0) for r in runs])
 
 
 def _activity_note(runs: list[Run], share: float | None, active: bool | None) -> str:

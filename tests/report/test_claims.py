@@ -203,16 +203,22 @@ def test_mujoco_claims_pool_active_sparse_cells_at_the_paper_budget():
             + [_ddpg_run("SparseReacher", "ddpg-ou", k, 100_000, 0.0) for k in range(5)]
             + [_ddpg_run("SparseReacher", "ddpg-param", k, 50_000, 0.0) for k in range(5)])
     claims = {c.claim: c for c in mujoco_claims(runs)}
-    assert len(claims) == 2  # parameter noise has no run at the paper's budget
-    dis = claims["Div-DDPG (Dis) succeeds more often than DDPG with OU noise on the sparse tasks"]
+    # parameter noise has no run at the paper's budget; finding and keeping per pair
+    assert len(claims) == 4
+    where = " (round 1's network)"  # these runs record no network
+    dis = claims["Div-DDPG (Dis) succeeds more often than DDPG with OU noise on the sparse "
+                 f"tasks (last ten episodes){where}"]
     assert dis.verdict == "supported" and "+1.00" in dis.statistic
     assert "SparseReacher 1.00" in dis.evidence
+    # every run is rewarded in its first episode (10% of the budget): finding ties
+    found = claims[f"Div-DDPG (Dis) finds the sparse reward sooner than DDPG with OU noise{where}"]
+    assert found.verdict == "inconclusive" and "+0.00" in found.statistic
     from divrepro.report.summary import MUJOCO_SPARSE
     from divrepro.sections.mujoco import PAPER_STEPS
 
     assert MUJOCO_SPARSE == PAPER_STEPS  # the claim's budgets are the section's
     lin = claims["Div-DDPG (Linear) succeeds more often than DDPG with OU noise on the sparse "
-                 "tasks"]
+                 f"tasks (last ten episodes){where}"]
     assert lin.verdict.startswith("not a test") and "(inactive)" in lin.evidence
 
 
@@ -332,3 +338,19 @@ def test_a_setting_tuned_under_both_spellings_counts_once(tmp_path):
     members = tuned_members(tmp_path)
     assert [(p, s, path.parent.name) for p, s, path in members] == [
         ({"clip_c": 0.01}, 1000, "c=0.01")]
+
+
+def test_mujoco_claims_flag_a_saturated_actor_and_a_pinned_alpha_and_split_networks():
+    from divrepro.report.summary import mujoco_claims
+
+    div = [_ddpg_run("SparseReacher", "ddpg-div-dis", k, 100_000, 1.0, 0.5) for k in range(5)]
+    for r in div:
+        r.progress["saturated_share"], r.progress["alpha_cap_share"] = 0.9, 0.8
+    base = [_ddpg_run("SparseReacher", "ddpg-ou", k, 100_000, 0.0) for k in range(5)]
+    new = [Run(r.path, {**r.spec, "network": "baselines"}, r.progress, r.result)
+           for r in div + base]
+    claims = mujoco_claims(div + base + new)
+    assert len(claims) == 4  # two per network
+    assert all("flagged: actor saturated; flagged: alpha pinned at its cap" in c.evidence
+               for c in claims)
+    assert sum("(round 1's network)" in c.claim for c in claims) == 2
