@@ -14,7 +14,15 @@ from divrepro.core import rng
 from divrepro.core.progress import PROGRESS_COLUMNS, with_diagnostics
 from divrepro.core.replay import EnsembleReplay
 from divrepro.core.trainer import Trainer
-from divrepro.envs.posture import POSTURE_COLUMNS, has_torso, on_back, torso_pitch
+from divrepro.envs.posture import (
+    HUMANOID_COLUMNS,
+    POSTURE_COLUMNS,
+    has_torso,
+    humanoid_posture,
+    is_humanoid,
+    on_back,
+    torso_pitch,
+)
 from divrepro.envs.state import env_state, load_env_state
 
 SATURATED = 0.99  # |a| / a_max above this: the actor's tanh is at its bound
@@ -28,8 +36,9 @@ class DDPGTrainer(Trainer):
     # the posture columns are empty except on the half-cheetahs (envs/posture.py);
     # saturated_share: the share of the episode's action dimensions the actor put at its
     # tanh bound (before exploration noise), every method
-    columns = with_diagnostics((*PROGRESS_COLUMNS[:-1], *POSTURE_COLUMNS, "saturated_share",
-                                PROGRESS_COLUMNS[-1]))
+    # (humanoid columns: the episode's mean torso height and lean, Humanoid only)
+    columns = with_diagnostics((*PROGRESS_COLUMNS[:-1], *POSTURE_COLUMNS, *HUMANOID_COLUMNS,
+                                "saturated_share", PROGRESS_COLUMNS[-1]))
     _NETS = ("actor", "actor_target", "perturbed", "critic", "critic_target")
 
     def __init__(self, cfg: DDPGConfig, make_env: Callable[[], gym.Env], seeds: list[int],
@@ -59,6 +68,8 @@ class DDPGTrainer(Trainer):
         self.torso = has_torso(self.envs[0])
         self.ep_on_back = np.zeros(n, dtype=np.int64)  # steps of the episode spent on its back
         self.ep_saturated = np.zeros(n)  # summed per step: share of action dims at the bound
+        self.humanoid = is_humanoid(self.envs[0])
+        self.ep_humanoid = np.zeros((n, 2))  # summed per step: torso height, lean
         self.act_max = float(np.max(space.high))
         self.param = cfg.method == "ddpg-param"
         if self.param:
@@ -92,6 +103,8 @@ class DDPGTrainer(Trainer):
         if self.torso:
             flipped = np.array([on_back(torso_pitch(e)) for e in self.envs])
             self.ep_on_back += flipped & (self.ep_on_back >= 0)  # -1: not counted, stays so
+        if self.humanoid:
+            self.ep_humanoid += np.array([humanoid_posture(e) for e in self.envs])
         self.obs = next_obs
         if done.any():
             self._end_episodes(step, done)
@@ -121,7 +134,7 @@ class DDPGTrainer(Trainer):
                 "step": step + 1, "episode": int(self.episodes[k]),
                 "return": float(self.ep_return[k]), "length": int(self.ep_length[k]),
                 "success": int(self.ep_hits[k]), "epsilon": None, **diversity,
-                **self._posture(k),
+                **self._posture(k), **self._humanoid(k),
                 "saturated_share": round(float(self.ep_saturated[k] / self.ep_length[k]), 4),
                 "wall_time": round(self.wall(), 3),
             })
@@ -130,6 +143,7 @@ class DDPGTrainer(Trainer):
         self.ep_return[done], self.ep_length[done], self.ep_hits[done] = 0.0, 0, False
         self.ep_on_back[done] = 0
         self.ep_saturated[done] = 0.0
+        self.ep_humanoid[done] = 0.0
         if self.param:
             self._perturb(idx)
 
@@ -142,6 +156,13 @@ class DDPGTrainer(Trainer):
         return {"torso_pitch": round(torso_pitch(self.envs[k]), 4),
                 "on_back_share": (round(float(self.ep_on_back[k] / self.ep_length[k]), 4)
                                   if counted else None)}
+
+    def _humanoid(self, k: int) -> dict[str, Any]:
+        """Member k's mean torso height and lean over its episode; None off the humanoid."""
+        if not self.humanoid:
+            return dict.fromkeys(HUMANOID_COLUMNS)
+        mean = self.ep_humanoid[k] / self.ep_length[k]
+        return {"torso_height": round(float(mean[0]), 4), "torso_lean": round(float(mean[1]), 4)}
 
     def shared_state(self) -> dict[str, Any]:
         L, replay = self.learner, self.replay.state()
@@ -168,7 +189,7 @@ class DDPGTrainer(Trainer):
                 "ep_return": self.ep_return.copy(), "ep_length": self.ep_length.copy(),
                 "ep_hits": self.ep_hits.copy(),
                 "ep_on_back": self.ep_on_back.copy(), "episodes": self.episodes.copy(),
-                "ep_saturated": self.ep_saturated.copy(),
+                "ep_saturated": self.ep_saturated.copy(), "ep_humanoid": self.ep_humanoid.copy(),
                 **({} if L.obs_norm is None else L.obs_norm.state())}
 
     def load_seed_state(self, ps: dict[str, Any], shared: dict[str, Any]) -> None:
@@ -201,6 +222,7 @@ class DDPGTrainer(Trainer):
         self.ep_on_back = np.array(ps.get("ep_on_back", np.full(len(self.seeds), -1)))
         # checkpoints from before the saturation column count the episode from here
         self.ep_saturated = np.array(ps.get("ep_saturated", np.zeros(len(self.seeds))))
+        self.ep_humanoid = np.array(ps.get("ep_humanoid", np.zeros((len(self.seeds), 2))))
         if L.obs_norm is not None:
             L.obs_norm.load(ps)
 

@@ -84,3 +84,24 @@ def test_saturated_share_is_the_actors_own_actions_at_the_bound():
     rows = trainer.rows[0]
     assert len(rows) == 2 and 0.0 <= first < 1.0 and rows[1]["saturated_share"] == 1.0
     trainer.close()
+
+
+def test_humanoid_logs_its_torso_height_and_lean_and_others_do_not():
+    from divrepro.envs.posture import torso_lean
+
+    assert torso_lean(np.array([1.0, 0.0, 0.0, 0.0])) == 0.0  # upright
+    half = np.sqrt(0.5)  # 90 degrees about the y axis: lying down
+    assert torso_lean(np.array([half, 0.0, half, 0.0])) == pytest.approx(np.pi / 2)
+    cfg = DDPGConfig(method="ddpg-ou", total_steps=400, learning_starts=400)
+    trainer = DDPGTrainer(cfg, lambda: gym.make("Humanoid-v5"), [0])
+    while not trainer.rows[0]:  # a random humanoid falls within a few dozen steps
+        trainer.advance()
+    row = trainer.rows[0][0]
+    assert row["length"] < 400 and 0.9 < row["torso_height"] < 1.5
+    assert 0.0 <= row["torso_lean"] < np.pi
+    trainer.close()
+    reacher = DDPGTrainer(cfg, lambda: gym.make("divrepro/SparseReacher-v0"), [0])
+    for _ in range(50):
+        reacher.advance()
+    assert reacher.rows[0][0]["torso_height"] is None
+    reacher.close()
