@@ -1,0 +1,29 @@
+"""The bench modules outside `divrepro bench` run, at tiny sizes, and print what they say."""
+
+import sys
+
+
+def test_atari_ensemble_bench_runs(capsys):
+    from divrepro.bench import atari_ensemble
+
+    atari_ensemble.main([2])
+    out = capsys.readouterr().out
+    assert "one seed:" in out and "2 seeds: 2 separate updates" in out
+
+
+def test_atari_replay_memory_bench_fills_and_samples(capsys):
+    from divrepro.bench import atari_replay_memory
+
+    atari_replay_memory.main(3_000)
+    out = capsys.readouterr().out
+    assert "capacity 3,000 transitions" in out and "frames" in out and "peak RSS" in out
+
+
+def test_checkpoint_overhead_bench_runs(capsys, monkeypatch):
+    from divrepro.bench import checkpoint_overhead
+
+    monkeypatch.setattr(sys, "argv", ["x", "--steps", "400", "--seeds", "1", "--every", "200",
+                                      "--repeats", "1"])
+    checkpoint_overhead.main()
+    out = capsys.readouterr().out
+    assert "no checkpoints" in out and "every 200" in out and "every 1000" in out
