@@ -4,9 +4,10 @@ and time-out convention, chosen over the tuning cells of every size together.
 Per setting, over all its tuning runs (3 sizes x 3 seeds): the mean *keeping* score
 (last-ten success), the share of runs that *found* the goal, their mean censored
 first-success fraction, and the median active share of the diversity term. The choice: the
-highest keeping score (to 3 decimals), for a diversity method among active settings only (or
-the most active if none is); ties to the higher found share, then the lower first-success
-fraction, then the directory name that sorts first.
+highest keeping score (to 3 decimals), among the settings with every run finished in every
+cell, for a diversity method among active settings only (or the most active if none is); ties
+to the higher found share, then the lower first-success fraction, then the directory name
+that sorts first.
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ def pooled_frame(method_dirs: list[Path]) -> pd.DataFrame:
                                    "cells": set()})
             row["keep"].append(float(run.result["last10_success"]))
             row["find"].append(finding(run))
+            row.setdefault("found", []).append(bool((run.progress["success"] > 0).any()))
             row["share"].append(run.active_share)
             row["cells"].add(Path(method_dir).parent.name)
     out = []
@@ -50,7 +52,7 @@ def pooled_frame(method_dirs: list[Path]) -> pd.DataFrame:
         out.append({**row["point"], "setting": setting_name(row["point"]),
                     "runs": len(row["keep"]), "cells": len(row["cells"]),
                     "keeping": float(np.mean(row["keep"])),
-                    "found_share": float(np.mean(find < 1)), "finding": float(find.mean()),
+                    "found_share": float(np.mean(row["found"])), "finding": float(find.mean()),
                     "active_share": median, "active": active})
     return pd.DataFrame(out)
 
@@ -60,10 +62,14 @@ def choose_pooled(df: pd.DataFrame, diversity: bool) -> tuple[dict[str, Any], bo
     it was active)."""
     if df.empty:
         raise ValueError("no finished tuning run to choose from")
-    rows = df
+    # only settings with every run finished in every cell (a half-done grid chooses nothing
+    # from its unfinished corner)
+    rows = df[(df["runs"] == df["runs"].max()) & (df["cells"] == df["cells"].max())]
     if diversity and (rows["active"] == True).any():  # noqa: E712 (a column of objects)
         rows = rows[rows["active"] == True]  # noqa: E712
     elif diversity:
+        if rows["active_share"].isna().all():
+            raise ValueError("no tuning run of a diversity method logged its diagnostics")
         rows = rows[rows["active_share"] == rows["active_share"].max()]
     order = rows.assign(_keep=-rows["keeping"].round(3), _found=-rows["found_share"])
     best = order.sort_values(["_keep", "_found", "finding", "setting"], kind="stable").iloc[0]

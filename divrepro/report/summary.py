@@ -22,7 +22,7 @@ from divrepro.report.claims import (
 )
 from divrepro.report.load import Run
 from divrepro.report.scores import first_reward_step
-from divrepro.report.two_claims import claim_strata, finding, keeping
+from divrepro.report.two_claims import claim_strata, finding, found, keeping
 from divrepro.stats import MIN_SEEDS, stratified_diff_ci
 
 # the paper's gridworld claims (Sec. 4.2), each read two ways (REPRODUCE.md, "Table 1, round
@@ -104,7 +104,7 @@ def gridworld_claims(runs: list[Run]) -> list[Claim]:
                 budget = f"{', '.join(f'{s:,}' for s in steps)} steps per seed"
                 n = min(len(cells[(reward, s, m)]) for s in sizes for m in ("div-dqn", base))
                 seeds = f"{n} per cell; sizes {', '.join(map(str, sizes))}"
-                found = {m: sum(finding(r) < 1 for s in sizes for r in cells[(reward, s, m)])
+                hits = {m: sum(found(r) for s in sizes for r in cells[(reward, s, m)])
                          for m in ("div-dqn", base)}
                 total = {m: sum(len(cells[(reward, s, m)]) for s in sizes)
                          for m in ("div-dqn", base)}
@@ -119,8 +119,8 @@ def gridworld_claims(runs: list[Run]) -> list[Claim]:
                 for words, stat, flip, what, digits, note in (
                         (find_words, finding, True,
                          f"mean first-success fraction, {label} minus Div-DQN", 2,
-                         f"; seeds that found the goal: Div-DQN {found['div-dqn']} of "
-                         f"{total['div-dqn']}, {label} {found[base]} of {total[base]}"),
+                         f"; seeds that found the goal: Div-DQN {hits['div-dqn']} of "
+                         f"{total['div-dqn']}, {label} {hits[base]} of {total[base]}"),
                         (keep_words, keeping, False, f"last-ten return, Div-DQN minus {label}",
                          3, "")):
                     strata = claim_strata(runs, base, reading, reward, stat)
@@ -238,6 +238,11 @@ def atari_claims(runs: list[Run]) -> list[Claim]:
             continue
         b = max(budgets)
         div_runs, base_runs = cells[(div, b)], cells[("a2c", b)]
+        # Div-A2C's rounds never share a cell (Eq. 9's P and tie rule changed between them;
+        # A2C's path did not): the latest round's runs decide
+        newest = max(a2c_round(r) for r in div_runs)
+        div_runs = [r for r in div_runs if a2c_round(r) == newest]
+        label_r = label + (" (round 1's P and tie rule)" if newest == 1 else "")
         share, active = cell_activity([r.active_share for r in div_runs])
         # the agent step of each seed's first point, in thousands (NaN: never scored)
         firsts = {m: np.array([first_reward_step(r) for r in rs]) / 1_000
@@ -257,23 +262,32 @@ def atari_claims(runs: list[Run]) -> list[Claim]:
         seeds = (f"{len(div_runs)} per method" if len(div_runs) == len(base_runs)
                  else f"{len(base_runs)} A2C, {len(div_runs)} {label}")
         out.append(pooled_claim(
-            "atari", f"{label} discovers Freeway's reward faster than A2C", strata,
+            "atari", f"{label_r} discovers Freeway's reward faster than A2C", strata,
             f"first-point step (thousands), A2C minus {label}", 0,
             "the diversity term was inactive or not logged", budget, seeds, evidence))
         # the secondary statistic (round 2's protocol): how much of the exploration phase's
         # play scores, a seed's share of its episodes ending there with a point
+        # a seed with no episode ending in the phase has no share: left out, and said so
         shares = {m: np.array([scoring_share(r, b) for r in rs])
                   for m, rs in (("a2c", base_runs), (div, div_runs))}
-        note = "; ".join(f"{METHOD_LABELS[m]} " + ", ".join(f"{v:.2f}" for v in shares[m])
-                         for m in ("a2c", div))
+        note = "; ".join(f"{METHOD_LABELS[m]} " + ", ".join(
+            "no episode" if np.isnan(v) else f"{v:.2f}" for v in shares[m])
+            for m in ("a2c", div))
+        shares = {m: v[~np.isnan(v)] for m, v in shares.items()}
         out.append(pooled_claim(
-            "atari", f"{label} scores in more of its exploration-phase episodes than A2C",
+            "atari", f"{label_r} scores in more of its exploration-phase episodes than A2C",
             [(shares[div], shares["a2c"])] if active else [],
             f"share of episodes scoring in the first {PHASE:.0%} of the budget, {label} minus "
             "A2C", 2, "the diversity term was inactive or not logged", budget, seeds,
             f"{label}: " + ("" if share is None else "active share ")
             + _activity_note(div_runs, share, active) + f"; per seed: {note}"))
     return out
+
+
+def a2c_round(run: Run) -> int:
+    """2 for a Div-A2C run of round 2's P(pi') and tie rule (its config records
+    ``prior_tie``), 1 for one before (REPRODUCE.md, "Freeway, round 2")."""
+    return 2 if "prior_tie" in run.spec.get("agent", {}) else 1
 
 
 def scoring_share(run: Run, budget: int) -> float:

@@ -18,7 +18,7 @@ from divrepro.activity import (
     late_active_share,
     late_grad_share,
 )
-from divrepro.report.claims import cell_active, gridworld_cells, readings
+from divrepro.report.claims import cell_active, gridworld_cells, readings, verdict_frame
 from divrepro.report.load import Run
 from divrepro.stats import (
     bootstrap_diff_ci,
@@ -35,6 +35,11 @@ def finding(run: Run) -> float:
     p = run.progress
     return first_success_fraction(p["step"].to_numpy(), p["success"].to_numpy(),
                                   run.budget_steps)
+
+
+def found(run: Run) -> bool:
+    """Whether the run ever reached the goal (at the budget's last step too, where F is 1)."""
+    return bool((run.progress["success"] > 0).any())
 
 
 def keeping(run: Run) -> float:
@@ -90,19 +95,21 @@ def two_claims_frame(runs: list[Run], reading: str = "scaled") -> pd.DataFrame:
         state = active.get((reward, size, method))
         tested = None if state is True else INACTIVE if state is False else NOT_LOGGED
         f_div = np.array([finding(r) for r in div_runs])
+        hit_div = [found(r) for r in div_runs]
         k_div = np.array([keeping(r) for r in div_runs])
         for base in BASELINES:
             base_runs = cells.get((reward, size, base))
             if not base_runs:
                 continue
             f_base = np.array([finding(r) for r in base_runs])
+            hit_base = [found(r) for r in base_runs]
             k_base = np.array([keeping(r) for r in base_runs])
             f = _claim(f_div, f_base, False, tested)
             k = _claim(k_div, k_base, True, tested)
             rows.append({
                 "reward": reward, "size": size, "baseline": base,
                 "n_div": len(div_runs), "n_baseline": len(base_runs),
-                "found_div": int((f_div < 1).sum()), "found_baseline": int((f_base < 1).sum()),
+                "found_div": sum(hit_div), "found_baseline": sum(hit_base),
                 "finding_div": f_div.mean(), "finding_baseline": f_base.mean(),
                 "finding_diff": f[0], "finding_lo": f[1], "finding_hi": f[2],
                 "finding_verdict": f[3],
@@ -157,5 +164,10 @@ def two_claims_markdown(runs: list[Run]) -> str:
                 f"{_f(r.coverage_baseline)} | {_f(r.div_active_share)} / "
                 f"{_f(r.div_late_active_share)} | {_f(r.div_final_alpha, 3)} | "
                 f"{_f(r.div_late_grad_share, 3)} |")
-        out.append("")
+        v = verdict_frame(runs, reading)
+        dqn = v[(v["method"] == "dqn") & (v["n_seeds"] > 0)]
+        out += ["", f"DQN against the paper's Table 1 ({reading}): "
+                f"{int((dqn['verdict'] == 'reproduced').sum())} of {len(dqn)} cells within 0.1 of "
+                "the paper's value or with it inside our 95% CI (which time-out convention the "
+                "paper's DQN numbers match).", ""]
     return "\n".join(out) + "\n"

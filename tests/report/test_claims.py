@@ -240,7 +240,9 @@ def _freeway_run(method: str, seed: int, returns: list[float],
     if grad_share is not None:
         progress["updates"], progress["grad_share"] = 100, grad_share
         progress["alpha_floor_share"], progress["alpha_cap_share"] = 0.0, 0.5
-    spec = {"section": "atari", "env": {"game": "Freeway"}, "method": method, "seed": seed}
+    # round 2's runs record Eq. 9's tie rule (a2c_round); A2C's record it too
+    spec = {"section": "atari", "env": {"game": "Freeway"}, "method": method, "seed": seed,
+            "agent": {"prior_tie": "worst"}}
     return Run(Path("."), spec, progress, {"steps": 1_000_000, "last10_return": 0.0})
 
 
@@ -354,3 +356,20 @@ def test_mujoco_claims_flag_a_saturated_actor_and_a_pinned_alpha_and_split_netwo
     assert all("flagged: actor saturated; flagged: alpha pinned at its cap" in c.evidence
                for c in claims)
     assert sum("(round 1's network)" in c.claim for c in claims) == 2
+
+
+def test_freeway_rounds_never_share_a_div_cell():
+    """Round 1's Div-A2C runs (no prior_tie in their config) beside round 2's: only the
+    latest round decides; A2C's runs serve both."""
+    from divrepro.report.summary import atari_claims
+
+    old = [_freeway_run("div-a2c-pro", s, [0.0] * 10, 0.5) for s in range(5)]
+    for r in old:
+        r.spec["agent"] = {}  # round 1: no tie rule recorded
+    new = [_freeway_run("div-a2c-pro", s, [1.0] * 10, 0.5) for s in range(5)]
+    base = [_freeway_run("a2c", s, [0.0] * 10) for s in range(5)]
+    (first, _) = [c for c in atari_claims(old + new + base) if "(Pro)" in c.claim]
+    assert first.seeds == "5 per method" and first.verdict == "supported"
+    assert "none" not in first.evidence.split("Div-A2C (Pro) ")[-1]  # round 1's seeds left out
+    (first_old, _) = [c for c in atari_claims(old + base) if "(Pro)" in c.claim]
+    assert "(round 1's P and tie rule)" in first_old.claim

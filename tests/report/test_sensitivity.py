@@ -54,3 +54,13 @@ def test_round2_choice_keeping_first_then_finding_then_sooner():
     knobs, active = choose_pooled(_pooled([1.0, 0.1], [1.0, 1.0], [0.1, 0.1], [False, False],
                                           [0.2, 0.4]), True)
     assert knobs == {"lr": 0.002} and not active  # none active: the most active
+
+
+def test_round2_choice_skips_unfinished_settings_and_needs_diagnostics():
+    from divrepro.report.pooled_tuning import choose_pooled
+
+    df = _pooled([1.0, 0.5], [1.0, 1.0], [0.1, 0.1])
+    df.loc[0, ["runs", "cells"]] = [3, 1]  # half done: its 1.0 does not count
+    assert choose_pooled(df, False)[0] == {"lr": 0.002}
+    with pytest.raises(ValueError, match="diagnostics"):
+        choose_pooled(_pooled([1.0, 0.5], [1.0, 1.0], [0.1, 0.1]), True)

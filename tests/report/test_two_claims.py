@@ -92,3 +92,22 @@ def test_late_activity_reads_only_the_last_tenth():
     assert late_grad_share(p, 1_000) == pytest.approx(0.01)
     assert final_alpha(p) == 0.0
     assert late_active_share(p.drop(columns="grad_share"), 1_000) is None
+
+
+def test_a_goal_reached_at_the_budgets_last_step_is_found():
+    runs = _cells()
+    late = runs[8]  # DQN seed 3, which never found it, now does at step 1,000 (F = 1)
+    late.progress["success"] = 0
+    late.progress.loc[19, "success"] = 1
+    (row,) = two_claims_frame(runs).to_dict("records")
+    assert row["found_baseline"] == 4  # seeds 0-2 (episode 8) and the late one
+
+
+def test_a_partly_logged_div_cell_and_an_interval_touching_zero():
+    from divrepro.activity import NOT_LOGGED
+
+    runs = _cells()
+    runs[0].progress.drop(columns=["updates", "grad_share", "alpha_floor_share"], inplace=True)
+    (row,) = two_claims_frame(runs).to_dict("records")
+    assert row["finding_verdict"] == row["keeping_verdict"] == NOT_LOGGED
+    assert claim_verdict(-0.2, 0.0, 5, 5, higher_is_better=False) == "undecided"

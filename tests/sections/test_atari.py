@@ -304,6 +304,13 @@ def test_prior_performance_reads_every_episode_that_finished_while_it_acted():
         trainer._log(ret, 2_049)
     priors.freeze(trainer.learner.model)
     assert priors.priors[-1][1] == pytest.approx((1.0 + 3.0 + 5.0) / 18)
+    # exactly five since the last freeze, the earliest ending with an older episode: those
+    # five only (five is enough; the batch is widened only when fewer finished)
+    for k, ret in enumerate((2.0, 2.0, 2.0, 2.0, 7.0)):
+        trainer.step = 71_000 if k == 0 else 75_000 + k  # the first shares the 5.0's step
+        trainer._log(ret, 100)
+    priors.freeze(trainer.learner.model)
+    assert priors.priors[-1][1] == pytest.approx(15.0 / 5)
     # seven since the last freeze: the mean of all seven (not the max, not the last five)
     for k, ret in enumerate((1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 10.0)):
         trainer.step = 80_000 + k
