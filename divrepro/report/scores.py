@@ -39,7 +39,10 @@ def final_scores(runs: list[Run], section: str) -> pd.DataFrame:
                      "network": run.network if section == "mujoco" else "-",
                      # exploration-phase shares: the actor at its tanh bound, alpha at its cap
                      "saturated": saturated_share(run.progress, run.budget_steps),
-                     "cap": run.cap_share})
+                     "cap": run.cap_share,
+                     "length": _last_ten(run, "length"),
+                     "height": _last_ten(run, "torso_height"),
+                     "lean": _last_ten(run, "torso_lean")})
     if not rows:
         return pd.DataFrame()
     df = pd.DataFrame(rows)
@@ -52,10 +55,13 @@ def final_scores(runs: list[Run], section: str) -> pd.DataFrame:
         on_back=("on_back", "sum"), on_back_logged=("on_back", "count"),
         sparse=("sparse", "all"), found=("first_reward", "count"),
         first_reward=("first_reward", "median"),
-        saturated=("saturated", _median_known), cap=("cap", _median_known)).reset_index()
+        saturated=("saturated", _median_known), cap=("cap", _median_known),
+        length=("length", _median_known), height=("height", _median_known),
+        lean=("lean", _median_known)).reset_index()
     out["label"] = out["method"].map(lambda m: METHOD_LABELS.get(m, m))
     if section != "mujoco":  # the torso, the network and the actor's bound are MuJoCo's
-        out = out.drop(columns=["on_back", "on_back_logged", "network", "saturated", "cap"])
+        out = out.drop(columns=["on_back", "on_back_logged", "network", "saturated", "cap",
+                                "length", "height", "lean"])
     # seeds right after the method, before steps, as the tables always had
     out.insert(list(out.columns).index("method") + 1, "seeds", out.pop("seeds"))
     return out
@@ -69,6 +75,14 @@ SPARSE_GAMES = ("Freeway", "Venture", "MontezumaRevenge")
 def _sparse(cell: str) -> bool:
     """Whether a task or game has a reward to discover: the sparse MuJoCo tasks, SPARSE_GAMES."""
     return cell.startswith("Sparse") or cell in SPARSE_GAMES
+
+
+def _last_ten(run: Run, column: str) -> float | None:
+    """The mean of ``column`` over the run's last ten episodes (None if it logs none)."""
+    if column not in run.progress.columns or not len(run.progress):
+        return None
+    values = pd.to_numeric(run.progress[column], errors="coerce").dropna().tail(LAST_EPISODES)
+    return None if values.empty else float(values.mean())
 
 
 def _median_known(values: pd.Series) -> float:
@@ -118,9 +132,9 @@ def scores_markdown(df: pd.DataFrame, section: str) -> str:
             " mean last-10 return | sd | median | mean during training |"
             + (" last-10 success |" if mujoco else "") + " active share |"
             + (" saturated actor | alpha at its cap | seeds ending on their back |"
-               if mujoco else "")
+               " episode length, last 10 | torso height / lean, last 10 |" if mujoco else "")
             + " seeds finding the reward (median step of the first) |"]
-    head.append("|" + "---|" * (15 if mujoco else 10))
+    head.append("|" + "---|" * (17 if mujoco else 10))
     for r in df.itertuples():
         def fmt(v: float) -> str:
             return "-" if v is None or not np.isfinite(v) else f"{v:.2f}"
@@ -135,6 +149,9 @@ def scores_markdown(df: pd.DataFrame, section: str) -> str:
             line += f" {fmt(r.saturated)} | {fmt(r.cap)} |"
             line += (f" {int(r.on_back)} of {r.on_back_logged} |" if r.on_back_logged
                      else " - |")
+            line += f" {fmt(r.length)} |"
+            line += (f" {r.height:.2f} / {r.lean:.2f} |" if np.isfinite(r.height)
+                     and np.isfinite(r.lean) else " - |")
         line += f" {_found(r.found, r.seeds, r.first_reward)} |" if r.sparse else " - |"
         head.append(line)
     return "\n".join(head)

@@ -176,8 +176,9 @@ def test_mujoco_scores_keep_budgets_apart_and_count_seeds_ending_on_their_back()
     assert (df.loc[1_000_000, "on_back"], df.loc[1_000_000, "on_back_logged"]) == (1, 2)
     assert df.loc[20_000, "on_back_logged"] == 0
     md = scores_markdown(final_scores(runs, "mujoco"), "mujoco")
-    assert md.splitlines()[-2].endswith("| - | - |")
-    assert md.splitlines()[-1].endswith("| 1 of 2 | - |")  # a dense task: no reward search
+    # ... | on their back | episode length | torso height / lean | finding the reward |
+    assert md.splitlines()[-2].endswith("| - | - | - | - |")
+    assert md.splitlines()[-1].endswith("| 1 of 2 | - | - | - |")  # dense: no reward search
 
 
 def test_first_reward_step_on_a_sparse_task_by_hand():
