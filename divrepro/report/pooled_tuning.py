@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 
 from divrepro.activity import cell_activity
-from divrepro.core.knobs import KNOBS, setting_name
+from divrepro.core.knobs import KNOBS
 from divrepro.report.load import load_run
 from divrepro.report.sensitivity import tuned_members
 from divrepro.report.two_claims import finding
@@ -29,8 +29,9 @@ from divrepro.report.two_claims import finding
 def pooled_frame(method_dirs: list[Path]) -> pd.DataFrame:
     """One row per setting over every finished run under the ``<cell>/<method>/`` tuning
     directories given (one per cell): its knobs, ``runs``, ``cells``, ``keeping`` (mean
-    last-ten success), ``found_share``, ``finding`` (mean first-success fraction),
-    ``active_share`` (median over the runs) and ``active``."""
+    last-ten success), ``per_seed`` (each run's, cells by size, " / " between them),
+    ``found_share``, ``finding`` (mean first-success fraction), ``active_share`` (median over
+    the runs) and ``active``."""
     rows: dict[str, dict[str, Any]] = {}
     for method_dir in method_dirs:
         for point, _seed, path in tuned_members(Path(method_dir)):
@@ -39,8 +40,10 @@ def pooled_frame(method_dirs: list[Path]) -> pd.DataFrame:
             run = load_run(path)
             row = rows.setdefault(json.dumps(point, sort_keys=True),
                                   {"point": point, "keep": [], "find": [], "share": [],
-                                   "cells": set()})
+                                   "cells": set(), "name": path.parent.name})
             row["keep"].append(float(run.result["last10_success"]))
+            row.setdefault("per_cell", {}).setdefault(Path(method_dir).parent.name, []).append(
+                float(run.result["last10_success"]))
             row["find"].append(finding(run))
             row.setdefault("found", []).append(bool((run.progress["success"] > 0).any()))
             row["share"].append(run.active_share)
@@ -49,12 +52,22 @@ def pooled_frame(method_dirs: list[Path]) -> pd.DataFrame:
     for row in rows.values():
         median, active = cell_activity(row["share"])
         find = np.array(row["find"])
-        out.append({**row["point"], "setting": setting_name(row["point"]),
+        per_cell = " / ".join(" ".join(f"{v:g}" for v in row["per_cell"][c])
+                              for c in sorted(row["per_cell"], key=_cell_order))
+        # the setting's directory name (the tie rule's last key)
+        out.append({**row["point"], "setting": row["name"],
+                    "per_seed": per_cell,
                     "runs": len(row["keep"]), "cells": len(row["cells"]),
                     "keeping": float(np.mean(row["keep"])),
                     "found_share": float(np.mean(row["found"])), "finding": float(find.mean()),
                     "active_share": median, "active": active})
     return pd.DataFrame(out)
+
+
+def _cell_order(cell: str) -> tuple[int, str]:
+    """Cells by size (sparse-50 before sparse-100), then name."""
+    name, _, size = cell.rpartition("-")
+    return (int(size), name) if size.isdigit() else (0, cell)
 
 
 def choose_pooled(df: pd.DataFrame, diversity: bool) -> tuple[dict[str, Any], bool]:
@@ -81,14 +94,15 @@ def choose_pooled(df: pd.DataFrame, diversity: bool) -> tuple[dict[str, Any], bo
 def pooled_markdown(df: pd.DataFrame, title: str, chosen: dict[str, Any]) -> str:
     """The table of one method's settings, best first, the chosen one in bold."""
     lines = [f"### {title}", "",
-             "| setting | runs (cells) | keeping: last-ten success | found the goal | "
-             "first-success fraction | active share |", "|---|---|---|---|---|---|"]
+             "| setting | runs (cells) | keeping: last-ten success | per seed, by cell | "
+             "found the goal | first-success fraction | active share |",
+             "|---|---|---|---|---|---|---|"]
     for _, r in df.sort_values(["keeping", "found_share"], ascending=False).iterrows():
         knobs = {k: r[k] for k in r.index if k in KNOBS and pd.notna(r[k])}
         mark = "**" if knobs == chosen else ""
         share = r["active_share"]
         share = "-" if share is None or share != share else f"{share:.2f}"
         lines.append(f"| {mark}{r['setting']}{mark} | {r['runs']} ({r['cells']}) | "
-                     f"{r['keeping']:.3f} | {r['found_share']:.2f} | {r['finding']:.2f} | "
-                     f"{share} |")
+                     f"{r['keeping']:.3f} | {r['per_seed']} | {r['found_share']:.2f} | "
+                     f"{r['finding']:.2f} | {share} |")
     return "\n".join(lines) + "\n"
