@@ -40,12 +40,12 @@ class Run:
     def reading(self) -> str:
         """The gridworld's condition, one table each: its input reading (``scaled`` unless
         config.json records ``raw``), with ``-terminal`` when time-outs were terminal states
-        (``--timeouts terminal``), and `` (round 2)`` for a run of round 2's presets; runs
+        (``--timeouts terminal``), and ``-round2`` for a run of round 2's presets; runs
         of different conditions never share a cell."""
         env = self.spec.get("env", {})
         reading = env.get("obs", "scaled")
         reading = f"{reading}-terminal" if env.get("timeout_terminal") else reading
-        return reading + (" (round 2)" if str(self.spec.get("preset", "")).startswith(
+        return reading + ("-round2" if str(self.spec.get("preset", "")).startswith(
             "round2") else "")
 
     @property
