@@ -49,7 +49,14 @@ PRESETS: dict[str, dict[str, dict[str, Any]]] = {
 # Round 2 (REPRODUCE.md, "Table 1, round 2"): the scaled reading, one preset per time-out
 # convention, chosen over the sparse cells of every size (`divrepro tune choose`); recorded
 # as "round2-scaled" or "round2-scaled-terminal". A convention not listed is not tuned yet.
-PRESETS_ROUND2: dict[str, dict[str, dict[str, Any]]] = {}
+PRESETS_ROUND2: dict[str, dict[str, dict[str, Any]]] = {
+    "bootstrap": {  # tuned 2026-12-18 on sparse-50/100/200, seeds 1000-1002 (9 runs each)
+        "dqn": {"lr": 2.5e-4, "exploration_fraction": 0.1},
+        "noisy-dqn": {"lr": 2.5e-4, "noisy_sigma0": 0.25},
+        "div-dqn": {"lr": 5e-4, "exploration_fraction": 0.1, "rule": "fixed",
+                    "alpha_init": 0.01, "clip_c": 0.01},
+    },
+}
 PRESET_ROUNDS = ("latest", "round1", "round2")
 
 

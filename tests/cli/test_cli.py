@@ -53,9 +53,11 @@ def test_report_writes_tables_and_figures(smoke_runs, tmp_path):
     out = tmp_path / "report"
     r = divrepro("report", "--runs-dir", str(smoke_runs), "--out", str(out))
     assert r.returncode == 0, r.stderr
+    # the default runs use round 2's presets: their figures carry the condition's name
     for name in ("tables/table1.md", "tables/table1.csv", "tables/table1.tex",
-                 "figures/heatmap_sparse_50.png", "figures/heatmap_deceptive_12.png",
-                 "figures/gridworld_curves.png", "index.html", "README.md"):
+                 "figures/heatmap_sparse_50_scaled-round2.png",
+                 "figures/heatmap_deceptive_12_scaled-round2.png",
+                 "figures/gridworld_curves_scaled-round2.png", "index.html", "README.md"):
         assert (out / name).is_file(), name
     md = (out / "tables" / "table1.md").read_text()
     assert "- [paper 0.604]" in md  # deceptive 100x100 has no runs: shown as '-'
@@ -213,4 +215,6 @@ def test_timeouts_terminal_is_recorded_and_runs_apart(tmp_path):
     (boot,) = find_runs(tmp_path / "bootstrap")
     assert terminal.spec["env"]["timeout_terminal"] is True
     assert "timeout_terminal" not in boot.spec["env"]  # round 1's configs still match
-    assert (terminal.reading, boot.reading) == ("scaled-terminal", "scaled")
+    # round 2 has tuned the bootstrap convention only so far: the terminal run is round 1's
+    assert (terminal.reading, boot.reading) == ("scaled-terminal", "scaled-round2")
+    assert (terminal.spec["preset"], boot.spec["preset"]) == ("scaled", "round2-scaled")
