@@ -42,12 +42,17 @@ def active_share(progress: pd.DataFrame, total_steps: int, phase: float = PHASE)
     A window is counted in the phase when it ends within it (``step <= phase * total_steps``);
     if no window ends there (one long first episode), the first window is used.
     """
-    in_phase = _phase_windows(progress, total_steps, phase)
-    if in_phase is None or "grad_share" not in in_phase.columns:
+    return _weighted_active(_phase_windows(progress, total_steps, phase))
+
+
+def _weighted_active(windows: pd.DataFrame | None) -> float | None:
+    """The share of ``windows``' updates that fall in active windows (None without
+    diagnostics): the measure of :func:`active_share` and :func:`late_active_share`."""
+    if windows is None or "grad_share" not in windows.columns:
         return None
-    updates = in_phase["updates"].to_numpy(dtype=np.float64)
-    active = window_active(pd.to_numeric(in_phase["grad_share"], errors="coerce"),
-                           pd.to_numeric(in_phase["alpha_floor_share"], errors="coerce"))
+    updates = windows["updates"].to_numpy(dtype=np.float64)
+    active = window_active(pd.to_numeric(windows["grad_share"], errors="coerce"),
+                           pd.to_numeric(windows["alpha_floor_share"], errors="coerce"))
     return float((updates * active).sum() / updates.sum())
 
 
@@ -114,13 +119,7 @@ def late_active_share(progress: pd.DataFrame, total_steps: int, last: float = LA
                       ) -> float | None:
     """:func:`active_share`'s measure over the last ``last`` of training instead of the
     exploration phase: is the term still pushing when the goal should be held?"""
-    late = late_windows(progress, total_steps, last)
-    if late is None or "grad_share" not in late.columns:
-        return None
-    updates = late["updates"].to_numpy(dtype=np.float64)
-    active = window_active(pd.to_numeric(late["grad_share"], errors="coerce"),
-                           pd.to_numeric(late["alpha_floor_share"], errors="coerce"))
-    return float((updates * active).sum() / updates.sum())
+    return _weighted_active(late_windows(progress, total_steps, last))
 
 
 def late_grad_share(progress: pd.DataFrame, total_steps: int, last: float = LATE

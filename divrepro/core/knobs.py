@@ -61,18 +61,27 @@ def parse_grid(specs: list[str]) -> dict[str, list[Any]]:
         name, sep, values = spec.partition("=")
         if not sep or not values.strip():
             raise UserError(f"--grid wants name=v1,v2,... ; got {spec!r}")
-        try:
-            name = knob_name(name.strip())
-        except UserError as err:
-            raise UserError(f"--grid: {err}") from None
+        name = _flag_knob("--grid", name)
         if name in grid:
             raise UserError(f"--grid {name} given twice")
-        kind = KNOBS[name][1]
-        try:
-            grid[name] = [kind(v.strip()) for v in values.split(",")]
-        except ValueError as err:
-            raise UserError(f"--grid {name}: {err}") from None
+        grid[name] = [_flag_value("--grid", name, v) for v in values.split(",")]
     return grid
+
+
+def _flag_knob(flag: str, name: str) -> str:
+    """A knob's field name as ``flag`` gives it; UserError naming the flag."""
+    try:
+        return knob_name(name.strip())
+    except UserError as err:
+        raise UserError(f"{flag}: {err}") from None
+
+
+def _flag_value(flag: str, name: str, value: str) -> Any:
+    """``value`` as knob ``name``'s type; UserError naming the flag."""
+    try:
+        return KNOBS[name][1](value.strip())
+    except ValueError as err:
+        raise UserError(f"{flag} {name}: {err}") from None
 
 
 def grid_points(grid: dict[str, list[Any]], settings: list[Point] | None = None
@@ -102,16 +111,10 @@ def parse_settings(specs: list[str]) -> list[Point]:
             name, sep, value = part.partition("=")
             if not sep or not value.strip():
                 raise UserError(f"--setting wants name=v,name=v,... ; got {spec!r}")
-            try:
-                name = knob_name(name.strip())
-            except UserError as err:
-                raise UserError(f"--setting: {err}") from None
+            name = _flag_knob("--setting", name)
             if name in point:
                 raise UserError(f"--setting {spec!r} sets {name} twice")
-            try:
-                point[name] = KNOBS[name][1](value.strip())
-            except ValueError as err:
-                raise UserError(f"--setting {name}: {err}") from None
+            point[name] = _flag_value("--setting", name, value)
         out.append(point)
     if len({setting_name(p) for p in out}) < len(out):
         raise UserError("--setting: the same setting given twice")

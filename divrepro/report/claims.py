@@ -13,6 +13,8 @@ over the sparse cells with a permutation test of the per-cell differences' sign 
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pandas as pd
 
@@ -130,16 +132,24 @@ def claim_frame(runs: list[Run], reading: str = "scaled") -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def claim_strata(runs: list[Run], base: str, reading: str, reward: str,
+                 stat: Callable[[Run], float]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(Div-DQN, baseline) per-seed values of ``stat`` for each size of the ``reward`` grids
+    whose Div-DQN cell was shown active (a cell without diagnostics is left out)."""
+    cells = gridworld_cells(runs, reading)
+    active = cell_active(runs, reading)
+    return [(np.array([stat(r) for r in cells[(reward, s, "div-dqn")]]),
+             np.array([stat(r) for r in cells[(reward, s, base)]]))
+            for s in sorted({k[1] for k in cells if k[0] == reward})
+            if (reward, s, "div-dqn") in cells and (reward, s, base) in cells
+            and active.get((reward, s, "div-dqn")) is True]
+
+
 def sparse_strata(runs: list[Run], baseline: str, reading: str = "scaled", reward: str = "sparse"
                   ) -> list[tuple[np.ndarray, np.ndarray]]:
-    """(Div-DQN, baseline) seed values of each size of the ``reward`` grids (the sparse ones
-    unless told) whose Div-DQN term was shown active (a cell without diagnostics is left out)."""
-    values = seed_values(runs, reading)
-    active = cell_active(runs, reading)
-    return [(values[(reward, s, "div-dqn")], values[(reward, s, baseline)])
-            for s in sorted({k[1] for k in values if k[0] == reward})
-            if (reward, s, "div-dqn") in values and (reward, s, baseline) in values
-            and active.get((reward, s, "div-dqn")) is True]
+    """:func:`claim_strata` of each seed's last-ten-episode average (Table 1's statistic)."""
+    return claim_strata(runs, baseline, reading, reward,
+                        lambda r: last_episodes_mean(r.progress["return"].to_numpy()))
 
 
 def stratified_permutation_p(strata: list[tuple[np.ndarray, np.ndarray]],

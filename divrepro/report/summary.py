@@ -16,14 +16,15 @@ from divrepro.activity import (
 )
 from divrepro.paper import ATARI_PAPER_STEPS, METHOD_LABELS, MUJOCO_SPARSE_STEPS
 from divrepro.report.claims import (
+    claim_strata,
     gridworld_cells,
     readings,
     stratified_permutation_p,
 )
 from divrepro.report.load import Run
 from divrepro.report.scores import first_reward_step
-from divrepro.report.two_claims import claim_strata, finding, found, keeping
-from divrepro.stats import MIN_SEEDS, stratified_diff_ci
+from divrepro.report.two_claims import finding, found, keeping
+from divrepro.stats import MIN_SEEDS, first_success_fraction, stratified_diff_ci
 
 # the paper's gridworld claims (Sec. 4.2), each read two ways (REPRODUCE.md, "Table 1, round
 # 2"): reward setting -> (finding the goal, keeping it)
@@ -191,8 +192,9 @@ def mujoco_claims(runs: list[Run]) -> list[Claim]:
 
 def _first_fractions(runs: list[Run]) -> np.ndarray:
     """Each run's first rewarded episode's env step / budget, 1.0 for a run with none (n,)."""
-    return np.array([1.0 if np.isnan(step := first_reward_step(r)) else
-                     min(step / r.budget_steps, 1.0) for r in runs])
+    return np.array([first_success_fraction(r.progress["step"].to_numpy(),
+                                            r.progress["return"].to_numpy() > 0,
+                                            r.budget_steps) for r in runs])
 
 
 def _activity_note(runs: list[Run], share: float | None, active: bool | None) -> str:

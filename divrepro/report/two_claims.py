@@ -6,8 +6,6 @@ each baseline, each with its own interval and verdict, the evidence beside them.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 import pandas as pd
 
@@ -18,7 +16,12 @@ from divrepro.activity import (
     late_active_share,
     late_grad_share,
 )
-from divrepro.report.claims import cell_active, gridworld_cells, readings, verdict_frame
+from divrepro.report.claims import (
+    cell_active,
+    gridworld_cells,
+    readings,
+    verdict_frame,
+)
 from divrepro.report.load import Run
 from divrepro.stats import (
     bootstrap_diff_ci,
@@ -53,19 +56,6 @@ def coverage(run: Run) -> float:
     if visits is None:
         return float("nan")
     return float(len(visits["cells"]) / int(visits["size"]) ** 2)
-
-
-def claim_strata(runs: list[Run], base: str, reading: str, reward: str,
-                 stat: Callable[[Run], float]) -> list[tuple[np.ndarray, np.ndarray]]:
-    """(Div-DQN, baseline) per-seed values of ``stat`` for each size of the ``reward`` grids
-    whose Div-DQN cell was shown active (a cell without diagnostics is left out)."""
-    cells = gridworld_cells(runs, reading)
-    active = cell_active(runs, reading)
-    return [(np.array([stat(r) for r in cells[(reward, s, "div-dqn")]]),
-             np.array([stat(r) for r in cells[(reward, s, base)]]))
-            for s in sorted({k[1] for k in cells if k[0] == reward})
-            if (reward, s, "div-dqn") in cells and (reward, s, base) in cells
-            and active.get((reward, s, "div-dqn")) is True]
 
 
 def _median(values: list[float | None]) -> float:
