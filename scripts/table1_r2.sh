@@ -6,16 +6,19 @@
 # divrepro/sections/gridworld.py holds the chosen presets of the convention, Table 1 itself
 # (six cells, 3 methods, seeds 0-9). Every run checkpoints, so rerunning this script resumes
 # where it stopped and skips finished runs; finished runs are exported into results/ as each
-# step ends. STEP=tune (the default) or STEP=table.
+# step ends. STEP=tune (the default) or STEP=table. SIZES="50 100" tunes only those sizes (a
+# session too short for the whole tuning runs it in parts; the pooled choice waits for all three).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 source scripts/python.sh
 CONVENTION=${CONVENTION:-bootstrap}
 STEP=${STEP:-tune}
+SIZES=${SIZES:-50 100 200}
 TUNE=runs/tune-r2-$CONVENTION
 if [ "$STEP" = tune ]; then
-  R=(--size 50 --size 100 --size 200 --reward sparse --timeouts "$CONVENTION" --runs-dir "$TUNE")
+  R=(--reward sparse --timeouts "$CONVENTION" --runs-dir "$TUNE")
+  for s in $SIZES; do R+=(--size "$s"); done
   ( divrepro tune gridworld "${R[@]}" --method noisy-dqn \
       --grid lr=1e-3,5e-4,2.5e-4,1e-4 --grid noisy_sigma0=0.1,0.25,0.5,1.0 ) & lane1=$!
   ( divrepro tune gridworld "${R[@]}" --method dqn \
@@ -28,7 +31,7 @@ if [ "$STEP" = tune ]; then
       --setting rule=distance,alpha_init=1,delta=1e-3,clip_c=0.01 ) & lane2=$!
   wait "$lane1"
   wait "$lane2"
-  divrepro tune choose --runs-dir "$TUNE"
+  if [ "$SIZES" = "50 100 200" ]; then divrepro tune choose --runs-dir "$TUNE"; fi
   divrepro export --runs-dir "$TUNE" --out "results/tune-r2-$CONVENTION"
 else
   EVAL=runs/table1-r2-$CONVENTION

@@ -20,7 +20,7 @@ import pandas as pd
 
 from divrepro.activity import INACTIVE, NOT_LOGGED, cell_activity
 from divrepro.paper import TABLE1
-from divrepro.report.load import Run
+from divrepro.report.load import Run, condition_label, condition_order
 from divrepro.stats import (
     bootstrap_ci,
     bootstrap_diff_ci,
@@ -57,8 +57,10 @@ def cell_active(runs: list[Run], reading: str = "scaled"
 
 
 def readings(runs: list[Run]) -> list[str]:
+    """The gridworld conditions present, the latest round first (round 2's, bootstrap before
+    terminal), then round 1's scaled reading, then the rest."""
     found = {r.reading for r in runs if r.section == "gridworld"}
-    return sorted(found, key=lambda r: (r != "scaled", r)) or ["scaled"]
+    return sorted(found, key=condition_order) or ["scaled"]
 
 
 def verdict(
@@ -179,14 +181,14 @@ def claims_markdown(runs: list[Run]) -> str:
     for reading in readings(runs):
         v = verdict_frame(runs, reading)
         c = claim_frame(runs, reading)
-        out += [f"## {reading} input", "",
+        out += [f"## {condition_label(reading)}", "",
                 "| reward | size | method | seeds | ours (95% CI) | paper | verdict |",
                 "|---|---|---|---|---|---|---|"]
         for _, r in v.iterrows():
             ours = "-" if r.n_seeds == 0 else f"{r.ours:.3f} ({r.ci_lo:.3f}, {r.ci_hi:.3f})"
             out.append(f"| {r.reward} | {r['size']} | {r.method} | {r.n_seeds} | {ours} | "
                        f"{r.paper:.3f} | {r.verdict} |")
-        out += ["", f"### Div-DQN minus baseline ({reading} input)", "",
+        out += ["", f"### Div-DQN minus baseline ({condition_label(reading)})", "",
                 "| reward | size | baseline | Div-DQN | baseline | difference (95% CI) | "
                 "one-sided permutation p | Div-DQN term |", "|---|---|---|---|---|---|---|---|"]
         for _, r in c.iterrows():

@@ -16,7 +16,7 @@ from matplotlib.patches import Rectangle  # noqa: E402
 
 from divrepro.envs.gridworld import deceptive_bounds  # noqa: E402
 from divrepro.paper import METHOD_LABELS  # noqa: E402
-from divrepro.report.load import Run  # noqa: E402
+from divrepro.report.load import Run, condition_label  # noqa: E402
 from divrepro.stats import curve_on_grid, median_iqr, running_last_k_mean  # noqa: E402
 
 COLORS = {"dqn": "tab:blue", "noisy-dqn": "tab:orange", "div-dqn": "tab:green",
@@ -75,7 +75,7 @@ def heatmaps(runs: list[Run], out_dir: Path, suffix: str = "") -> list[Path]:
 
 
 def _reading(suffix: str) -> str:
-    return f", {suffix.lstrip('_')} input" if suffix else ""
+    return f", {condition_label(suffix.lstrip('_'))}" if suffix else ""
 
 
 def learning_curves(runs: list[Run], out_dir: Path, points: int = 100, suffix: str = ""

@@ -101,6 +101,25 @@ class Run:
                 "counts": dense.reshape(-1)[cells]}
 
 
+def condition_label(reading: str) -> str:
+    """A gridworld condition (:attr:`Run.reading`) in words, as every table heads it:
+    ``scaled-terminal-round2`` -> "scaled input, round 2 presets, time-outs terminal"."""
+    obs, *rest = reading.split("-")
+    words = [f"{obs} input"]
+    if "round2" in rest:
+        words.append("round 2 presets, time-outs " + ("terminal" if "terminal" in rest
+                                                       else "bootstrapped"))
+    elif "terminal" in rest:
+        words.append("time-outs terminal")
+    return ", ".join(words)
+
+
+def condition_order(reading: str) -> tuple[bool, bool, str]:
+    """The sort key every table orders gridworld conditions by: the latest round first (round
+    2's, bootstrap before terminal), then round 1's scaled reading, then the rest."""
+    return (not reading.endswith("round2"), reading != "scaled", reading)
+
+
 def is_section_run(run: Run) -> bool:
     """A run a section's tables report: not a tuning run (``divrepro tune``) nor a side-study
     run (``divrepro gap``)."""

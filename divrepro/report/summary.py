@@ -21,7 +21,7 @@ from divrepro.report.claims import (
     readings,
     stratified_permutation_p,
 )
-from divrepro.report.load import Run
+from divrepro.report.load import Run, condition_label
 from divrepro.report.scores import first_reward_step
 from divrepro.report.two_claims import finding, found, keeping
 from divrepro.stats import MIN_SEEDS, first_success_fraction, stratified_diff_ci
@@ -128,9 +128,9 @@ def gridworld_claims(runs: list[Run]) -> list[Claim]:
                     if flip:  # lower is sooner: baseline minus Div-DQN, positive for Div-DQN
                         strata = [(b, a) for a, b in strata]
                     out.append(pooled_claim(
-                        "gridworld", f"{words.format(base=label)} ({reading} input)", strata,
-                        what, digits, "the diversity term was inactive or not logged", budget,
-                        seeds, evidence + note))
+                        "gridworld", f"{words.format(base=label)} ({condition_label(reading)})",
+                        strata, what, digits, "the diversity term was inactive or not logged",
+                        budget, seeds, evidence + note))
     return out
 
 

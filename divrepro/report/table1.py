@@ -7,7 +7,7 @@ import pandas as pd
 
 from divrepro.activity import CELL_ACTIVE_MIN, INACTIVE, NOT_LOGGED, cell_activity
 from divrepro.paper import GRIDWORLD_SIZES, METHOD_LABELS, TABLE1, TABLE1_METHODS
-from divrepro.report.load import Run
+from divrepro.report.load import Run, condition_label, condition_order
 from divrepro.stats import last_episodes_mean, mean_sd
 
 REWARD_ORDER = ("deceptive", "sparse")
@@ -31,7 +31,7 @@ def table1_frame(runs: list[Run]) -> pd.DataFrame:
         if len(ret):
             values.setdefault(key, []).append(last_episodes_mean(ret))
             shares.setdefault(key, []).append(run.active_share)
-    readings = sorted({k[0] for k in values}, key=lambda r: (r != "scaled", r)) or ["scaled"]
+    readings = sorted({k[0] for k in values}, key=condition_order) or ["scaled"]
     keys = set(values) | {(r, *k) for r in readings for k in TABLE1}
     sizes = sorted({k[2] for k in keys} | set(GRIDWORLD_SIZES))
     methods = list(TABLE1_METHODS) + sorted({k[3] for k in keys} - set(TABLE1_METHODS))
@@ -90,7 +90,7 @@ def table1_markdown(df: pd.DataFrame) -> str:
         if part.empty:
             continue
         sizes = sorted(part["size"].unique())
-        out += [f"## {reward.capitalize()} reward, {reading} input", "",
+        out += [f"## {reward.capitalize()} reward, {condition_label(reading)}", "",
                 "| method | " + " | ".join(f"{s}x{s}" for s in sizes) + " |",
                 "|---" * (len(sizes) + 1) + "|"]
         for method in part["method"].unique():
@@ -110,7 +110,8 @@ def table1_latex(df: pd.DataFrame) -> str:
         if part.empty:
             continue
         sizes = sorted(part["size"].unique())
-        lines += [f"% {reading} input", "\\begin{tabular}{l" + "c" * len(sizes) + "}", "\\toprule",
+        lines += [f"% {condition_label(reading)}",
+                  "\\begin{tabular}{l" + "c" * len(sizes) + "}", "\\toprule",
                   f"\\multicolumn{{{len(sizes) + 1}}}{{c}}{{{reward.capitalize()} Reward}} \\\\",
                   "\\midrule",
                   " & " + " & ".join(f"${s}\\times{s}$" for s in sizes) + " \\\\", "\\midrule"]

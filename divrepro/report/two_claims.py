@@ -22,7 +22,7 @@ from divrepro.report.claims import (
     readings,
     verdict_frame,
 )
-from divrepro.report.load import Run
+from divrepro.report.load import Run, condition_label
 from divrepro.stats import (
     bootstrap_diff_ci,
     claim_verdict,
@@ -138,7 +138,7 @@ def two_claims_markdown(runs: list[Run]) -> str:
         df = two_claims_frame(runs, reading)
         if df.empty:
             continue
-        out += [f"## {reading}", "",
+        out += [f"## {condition_label(reading)}", "",
                 "| reward | size | baseline | seeds | found (Div / base) | F (Div / base) | "
                 "F diff (95% CI) | finding | last ten (Div / base) | diff (95% CI) | keeping | "
                 "coverage (Div / base) | active share (explore / last 10%) | final alpha | "

@@ -7,7 +7,8 @@ import pandas as pd
 import pytest
 
 from divrepro.activity import INACTIVE, final_alpha, late_active_share, late_grad_share
-from divrepro.report.load import Run
+from divrepro.report.claims import readings
+from divrepro.report.load import Run, condition_label
 from divrepro.report.two_claims import two_claims_frame, two_claims_markdown
 from divrepro.stats import claim_verdict, first_success_fraction
 
@@ -111,3 +112,23 @@ def test_a_partly_logged_div_cell_and_an_interval_touching_zero():
     (row,) = two_claims_frame(runs).to_dict("records")
     assert row["finding_verdict"] == row["keeping_verdict"] == NOT_LOGGED
     assert claim_verdict(-0.2, 0.0, 5, 5, higher_is_better=False) == "undecided"
+
+
+def test_each_condition_has_its_own_heading_round_2_first():
+    assert condition_label("scaled") == "scaled input"
+    assert condition_label("raw-terminal") == "raw input, time-outs terminal"
+    assert condition_label("scaled-round2") == (
+        "scaled input, round 2 presets, time-outs bootstrapped")
+    assert condition_label("scaled-terminal-round2") == (
+        "scaled input, round 2 presets, time-outs terminal")
+    round1 = _cells()
+    round2 = [Run(r.path, {**r.spec, "preset": "round2-scaled"}, r.progress, r.result)
+              for r in _cells()]
+    terminal = [Run(r.path, {**r.spec, "preset": "round2-scaled-terminal",
+                             "env": {**r.spec["env"], "timeout_terminal": True}},
+                    r.progress, r.result) for r in _cells()]
+    assert readings(round1 + terminal + round2) == [
+        "scaled-round2", "scaled-terminal-round2", "scaled"]
+    md = two_claims_markdown(round1 + round2)
+    assert md.index("## scaled input, round 2 presets, time-outs bootstrapped") < md.index(
+        "## scaled input\n")
