@@ -156,8 +156,44 @@ def two_claims_markdown(runs: list[Run]) -> str:
                 f"{_f(r.div_late_grad_share, 3)} |")
         v = verdict_frame(runs, reading)
         dqn = v[(v["method"] == "dqn") & (v["n_seeds"] > 0)]
-        out += ["", f"DQN against the paper's Table 1 ({reading}): "
+        out += ["", f"DQN against the paper's Table 1 ({condition_label(reading)}): "
                 f"{int((dqn['verdict'] == 'reproduced').sum())} of {len(dqn)} cells within 0.1 of "
                 "the paper's value or with it inside our 95% CI (which time-out convention the "
                 "paper's DQN numbers match).", ""]
-    return "\n".join(out) + "\n"
+    return "\n".join(out + conventions_side_by_side(runs)) + "\n"
+
+
+def conventions_side_by_side(runs: list[Run]) -> list[str]:
+    """Markdown lines: round 2's two time-out conventions cell by cell, each method's mean
+    last-ten return (with the seeds that found the goal) beside the paper's value, and per
+    convention how many DQN cells match the paper's; no lines unless both conventions ran."""
+    conditions = [r for r in readings(runs) if r.endswith("round2")]
+    if len(conditions) < 2:
+        return []
+    frames = {c: verdict_frame(runs, c).set_index(["reward", "size", "method"])
+              for c in conditions}
+    hits = {c: {(r, s, m): sum(found(run) for run in rs)
+                for (r, s, m), rs in gridworld_cells(runs, c).items()} for c in conditions}
+    out = ["## The time-out conventions side by side (round 2)", "",
+           "Each method's mean last-ten return over its seeds (seeds that ever found the goal / "
+           "seeds) under each convention, and the paper's Table 1 value. A DQN entry marked * "
+           "matches the paper's (within 0.1 or inside our 95% CI).", "",
+           "| reward | size | method | " + " | ".join(condition_label(c) for c in conditions)
+           + " | paper |", "|" + "---|" * (4 + len(conditions))]
+    first = frames[conditions[0]]
+    for key in first.index:
+        cells = []
+        for c in conditions:
+            row = frames[c].loc[key]
+            mark = " *" if key[2] == "dqn" and row["verdict"] == "reproduced" else ""
+            cells.append("-" if row["n_seeds"] == 0 else
+                         f"{row['ours']:.2f}{mark} ({hits[c].get(key, 0)} / {row['n_seeds']})")
+        out.append(f"| {key[0]} | {key[1]} | {key[2]} | " + " | ".join(cells)
+                   + f" | {first.loc[key]['paper']:.3f} |")
+    out.append("")
+    for c in conditions:
+        v = frames[c]
+        dqn = v[(v.index.get_level_values("method") == "dqn") & (v["n_seeds"] > 0)]
+        out.append(f"- {condition_label(c)}: the paper's DQN matched in "
+                   f"{int((dqn['verdict'] == 'reproduced').sum())} of {len(dqn)} cells.")
+    return out + [""]

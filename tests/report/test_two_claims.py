@@ -132,3 +132,24 @@ def test_each_condition_has_its_own_heading_round_2_first():
     md = two_claims_markdown(round1 + round2)
     assert md.index("## scaled input, round 2 presets, time-outs bootstrapped") < md.index(
         "## scaled input\n")
+
+
+def _as(runs: list[Run], preset: str, terminal: bool = False) -> list[Run]:
+    env = {"timeout_terminal": True} if terminal else {}
+    return [Run(r.path, {**r.spec, "preset": preset, "env": {**r.spec["env"], **env}},
+                r.progress, r.result) for r in runs]
+
+
+def test_the_two_conventions_side_by_side_with_the_papers_dqn_match():
+    bootstrap = _as(_cells(), "round2-scaled")  # DQN keeps 1.0: not the paper's 0.3
+    terminal = _as([_run("div-dqn", k, 2, 0.0, 0.5) for k in range(5)]
+                   + [_run("dqn", k, 8 if k < 4 else None, 0.3) for k in range(5)],
+                   "round2-scaled-terminal", terminal=True)
+    assert "side by side" not in two_claims_markdown(bootstrap)  # one convention: no section
+    md = two_claims_markdown(bootstrap + terminal)
+    part = md[md.index("## The time-out conventions side by side"):]
+    assert ("| sparse | 50 | dqn | 1.00 (3 / 5) | 0.30 * (4 / 5) | 0.300 |") in part
+    assert "| sparse | 50 | div-dqn | 0.00 (5 / 5) | 0.00 (5 / 5) | 1.000 |" in part
+    assert "| deceptive | 50 | dqn | - | - | 0.010 |" in part  # no runs there
+    assert "time-outs bootstrapped: the paper's DQN matched in 0 of 1 cells" in part
+    assert "time-outs terminal: the paper's DQN matched in 1 of 1 cells" in part
