@@ -125,14 +125,15 @@ def _f(x: float, digits: int = 2) -> str:
 def two_claims_markdown(runs: list[Run]) -> str:
     out = ["# Table 1 as two claims: finding the goal and keeping it", "",
            "*Finding*: each seed's first-success fraction F (env step at the end of its first "
-           "episode that reaches the goal / budget; 1.0 if it never does), mean over seeds, "
-           "lower is sooner; 'found' counts the seeds with F < 1. *Keeping*: each seed's mean "
-           "return over its last ten episodes (the paper's Table 1 statistic). Each is Div-DQN "
-           "minus the baseline with a 95% bootstrap CI: *supported* when the CI is on "
-           "Div-DQN's side of 0, *contradicted* when on the baseline's, *undecided* otherwise "
-           "or with fewer than 5 seeds a side (REPRODUCE.md, 'Table 1, round 2'). Beside them: "
-           "the median share of the grid each method visited, and Div-DQN's median active "
-           "share over the exploration phase (the rule) and the last 10% of training, its "
+           "episode that reaches the goal / budget; 1.0 if it never does), mean over seeds, lower "
+           "is sooner; 'found' counts the seeds that ever reached the goal (one first reaching it "
+           "at the budget's last step has F = 1 and is found). *Keeping*: each seed's mean return "
+           "over its last ten episodes (the paper's Table 1 statistic). Each is Div-DQN minus the "
+           "baseline with a 95% bootstrap CI: *supported* when the CI is on Div-DQN's side of 0, "
+           "*contradicted* when on the baseline's, *undecided* otherwise or with fewer than 5 "
+           "seeds a side (REPRODUCE.md, 'Table 1, round 2'). Beside them: the median share of the "
+           "grid each method visited, and Div-DQN's median active share over the exploration phase "
+           "(the rule) and the last 10% of training, its "
            "alpha at the end and its gradient share over the last 10%.", ""]
     for reading in readings(runs):
         df = two_claims_frame(runs, reading)
