@@ -16,7 +16,11 @@ CONVENTION=${CONVENTION:-bootstrap}
 STEP=${STEP:-tune}
 SIZES=${SIZES:-50 100 200}
 TUNE=runs/tune-r2-$CONVENTION
+# a run exported by an earlier session (results/ is committed, runs/ is not) is finished:
+# copied back, it is skipped, so a step split across sessions resumes where the last one ended
+resume_from() { if [ -d "$1" ]; then mkdir -p "$2" && cp -rn "$1/." "$2/"; fi; }
 if [ "$STEP" = tune ]; then
+  resume_from "results/tune-r2-$CONVENTION" "$TUNE"
   R=(--reward sparse --timeouts "$CONVENTION" --runs-dir "$TUNE")
   for s in $SIZES; do R+=(--size "$s"); done
   ( divrepro tune gridworld "${R[@]}" --method noisy-dqn \
@@ -35,6 +39,7 @@ if [ "$STEP" = tune ]; then
   divrepro export --runs-dir "$TUNE" --out "results/tune-r2-$CONVENTION"
 else
   EVAL=runs/table1-r2-$CONVENTION
+  resume_from "results/table1-r2-$CONVENTION" "$EVAL"
   divrepro gridworld --preset round2 --timeouts "$CONVENTION" --runs-dir "$EVAL"
   divrepro export --runs-dir "$EVAL" --out "results/table1-r2-$CONVENTION"
 fi
