@@ -87,6 +87,8 @@ class GridworldOptions:
         if self.preset not in PRESET_ROUNDS:
             raise UserError(f"unknown --preset {self.preset!r}; choose from "
                             f"{', '.join(PRESET_ROUNDS)}")
+        if self.max_steps is not None and self.max_steps < 1:
+            raise UserError(f"max_steps must be at least 1, got {self.max_steps}")
 
     @property
     def convention(self) -> str:
@@ -117,8 +119,6 @@ class GridworldOptions:
                             f"{self.convention} (REPRODUCE.md, 'Table 1, round 2'); use "
                             "--preset round1")
         return PRESETS_ROUND2[self.convention].get(method, {})
-        if self.max_steps is not None and self.max_steps < 1:
-            raise UserError(f"max_steps must be at least 1, got {self.max_steps}")
 
 
 def cell_name(reward: str, size: int) -> str:

@@ -37,6 +37,15 @@ def test_lone_seed_reproduces_its_row_of_a_five_seed_cell(tmp_path, method):
     assert len({read_learner_digest(o.path) for o in batched}) == 5
 
 
+def test_options_refuse_a_time_limit_below_one_step():
+    from divrepro.core.errors import UserError
+    from divrepro.sections.gridworld import GridworldOptions
+
+    with pytest.raises(UserError, match="max_steps must be at least 1"):
+        GridworldOptions(max_steps=0)
+    assert GridworldOptions(max_steps=1).max_steps == 1
+
+
 def test_presets_by_round_and_convention(monkeypatch):
     """`--preset latest` is round 2's where it has tuned the reading and time-outs, round 1's
     elsewhere; config.json records which; an untuned round 2 is one UserError."""
