@@ -56,6 +56,12 @@ PRESETS_ROUND2: dict[str, dict[str, dict[str, Any]]] = {
         "div-dqn": {"lr": 5e-4, "exploration_fraction": 0.1, "rule": "fixed",
                     "alpha_init": 0.01, "clip_c": 0.01},
     },
+    "terminal": {  # tuned 2026-12-18/19 the same way, time-outs terminal (9 runs each)
+        "dqn": {"lr": 2.5e-4, "exploration_fraction": 0.1},
+        "noisy-dqn": {"lr": 2.5e-4, "noisy_sigma0": 0.1},
+        "div-dqn": {"lr": 5e-4, "exploration_fraction": 0.3, "rule": "linear",
+                    "alpha_init": 0.1, "decay_fraction": 0.5, "clip_c": 0.01},
+    },
 }
 PRESET_ROUNDS = ("latest", "round1", "round2")
 

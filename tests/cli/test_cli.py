@@ -215,6 +215,7 @@ def test_timeouts_terminal_is_recorded_and_runs_apart(tmp_path):
     (boot,) = find_runs(tmp_path / "bootstrap")
     assert terminal.spec["env"]["timeout_terminal"] is True
     assert "timeout_terminal" not in boot.spec["env"]  # round 1's configs still match
-    # round 2 has tuned the bootstrap convention only so far: the terminal run is round 1's
-    assert (terminal.reading, boot.reading) == ("scaled-terminal", "scaled-round2")
-    assert (terminal.spec["preset"], boot.spec["preset"]) == ("scaled", "round2-scaled")
+    # round 2 has tuned both conventions: each run takes its own convention's presets
+    assert (terminal.reading, boot.reading) == ("scaled-terminal-round2", "scaled-round2")
+    assert (terminal.spec["preset"], boot.spec["preset"]) == ("round2-scaled-terminal",
+                                                               "round2-scaled")
