@@ -133,8 +133,8 @@ def two_claims_markdown(runs: list[Run]) -> str:
            "*contradicted* when on the baseline's, *undecided* otherwise or with fewer than 5 "
            "seeds a side (REPRODUCE.md, 'Table 1, round 2'). Beside them: the median share of the "
            "grid each method visited, and Div-DQN's median active share over the exploration phase "
-           "(the rule) and the last 10% of training, its "
-           "alpha at the end and its gradient share over the last 10%.", ""]
+           "(the rule) and the last 10% of training, its alpha at the end and its gradient "
+           "share over the last 10%.", ""]
     for reading in readings(runs):
         df = two_claims_frame(runs, reading)
         if df.empty:
@@ -155,10 +155,9 @@ def two_claims_markdown(runs: list[Run]) -> str:
                 f"{_f(r.coverage_baseline)} | {_f(r.div_active_share)} / "
                 f"{_f(r.div_late_active_share)} | {_f(r.div_final_alpha, 3)} | "
                 f"{_f(r.div_late_grad_share, 3)} |")
-        v = verdict_frame(runs, reading)
-        dqn = v[(v["method"] == "dqn") & (v["n_seeds"] > 0)]
+        matched, cells = dqn_matches(verdict_frame(runs, reading))
         out += ["", f"DQN against the paper's Table 1 ({condition_label(reading)}): "
-                f"{int((dqn['verdict'] == 'reproduced').sum())} of {len(dqn)} cells within 0.1 of "
+                f"{matched} of {cells} cells within 0.1 of "
                 "the paper's value or with it inside our 95% CI (which time-out convention the "
                 "paper's DQN numbers match).", ""]
     return "\n".join(out + conventions_side_by_side(runs)) + "\n"
@@ -193,8 +192,13 @@ def conventions_side_by_side(runs: list[Run]) -> list[str]:
                    + f" | {first.loc[key]['paper']:.3f} |")
     out.append("")
     for c in conditions:
-        v = frames[c]
-        dqn = v[(v.index.get_level_values("method") == "dqn") & (v["n_seeds"] > 0)]
-        out.append(f"- {condition_label(c)}: the paper's DQN matched in "
-                   f"{int((dqn['verdict'] == 'reproduced').sum())} of {len(dqn)} cells.")
+        matched, cells = dqn_matches(frames[c].reset_index())
+        out.append(f"- {condition_label(c)}: the paper's DQN matched in {matched} of {cells} "
+                   "cells.")
     return out + [""]
+
+
+def dqn_matches(verdicts: pd.DataFrame) -> tuple[int, int]:
+    """(DQN cells whose verdict is 'reproduced', DQN cells with runs) of a verdict_frame."""
+    dqn = verdicts[(verdicts["method"] == "dqn") & (verdicts["n_seeds"] > 0)]
+    return int((dqn["verdict"] == "reproduced").sum()), len(dqn)
