@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Sets up and runs the main job: the 50x50 gridworld (both rewards, 3 methods with their tuned
 # presets, 10 seeds, paper budget), then renders the report into report/. Extra arguments go to
-# `divrepro gridworld`. --preset round1: the presets of the committed Table 1 (round 2's are
-# chosen, its Table 1 not yet run; REPRODUCE.md, "Table 1, round 2").
+# `divrepro gridworld`. --preset round1: the presets of the first committed Table 1, whose runs
+# this job equals on the numerics that made them (README); round 2's Table 1s (`--preset
+# round2`, with `--timeouts terminal` for the paper's baseline conditions) are committed beside
+# it (REPRODUCE.md, "Table 1, round 2").
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
