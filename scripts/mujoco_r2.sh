@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # MuJoCo, round 2 (REPRODUCE.md, "MuJoCo, round 2"), on the baselines network: STEP=tune (the
 # default) runs the tuning grids (6 settings x 3 seeds on SparseReacher and SparseHalfCheetah
-# per method) in two lanes; STEP=sparse the evaluation on the sparse tasks (seeds 0-9) and
-# STEP=dense Fig. 5's dense panels at 1M steps (seeds 0-4), both once the round-2 presets
-# are in PRESETS["baselines"] of divrepro/sections/mujoco.py. Resumable: rerun to continue.
+# per method) in two lanes, then the protocol's choice (`divrepro tune choose --section
+# mujoco`); STEP=sparse the evaluation on the sparse tasks (seeds 0-9) and STEP=dense Fig. 5's
+# dense panels at 1M steps (seeds 0-4), both once the round-2 presets are in
+# PRESETS["baselines"] of divrepro/sections/mujoco.py. Resumable: rerun to continue.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -24,6 +25,7 @@ case "$STEP" in
       divrepro tune mujoco "${T[@]}" --method ddpg-div-linear \
         --grid clip_c=0.01,0.05,0.2 --grid alpha_init=0.1,1 ) & lane2=$!
     wait "$lane1"; wait "$lane2"
+    divrepro tune choose --runs-dir runs/tune-mujoco-r2 --section mujoco
     divrepro export --runs-dir runs/tune-mujoco-r2 --out results/tune-mujoco-r2 ;;
   sparse)
     resume_from results/mujoco-r2 runs/mujoco-r2

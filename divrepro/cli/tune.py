@@ -176,17 +176,23 @@ def tune_choose(
     = Path("runs"),
     method: Annotated[list[str] | None, typer.Option(
         help="Methods to choose for; repeatable. [default: every tuned method]")] = None,
+    section: Annotated[str, typer.Option(
+        help="gridworld (Table 1 round 2's rule) or mujoco (MuJoCo round 2's: the same, "
+             "unflagged active settings first for Div-DDPG).")] = "gridworld",
 ) -> None:
-    """The gridworld presets by Table 1 round 2's rule, over every tuned cell at once.
+    """One preset per method by round 2's rule, over every tuned cell at once.
 
     Per method: the setting with the best mean last-ten success over all its tuning runs
-    (active settings only for Div-DQN), ties to more runs finding the goal, then sooner
-    (REPRODUCE.md, "Table 1, round 2"). Writes pooled_<method>.csv and pooled.md beside the
-    cells, under <runs-dir>/tune/gridworld/."""
+    (active settings only for a diversity method; for Div-DDPG unflagged ones first), ties to
+    more runs finding the goal, then sooner (REPRODUCE.md, "Table 1, round 2" and "MuJoCo,
+    round 2"). Writes pooled_<method>.csv and pooled.md beside the cells, under
+    <runs-dir>/tune/<section>/."""
     from divrepro.report.pooled_tuning import choose_pooled, pooled_frame, pooled_markdown
     from divrepro.runs import atomic_write_text
 
-    root = runs_dir / "tune" / "gridworld"
+    if section not in ("gridworld", "mujoco"):
+        raise UserError(f"unknown --section {section!r}; choose gridworld or mujoco")
+    root = runs_dir / "tune" / section
     found = sorted({p.name for p in root.glob("*/*") if p.is_dir()}) if root.is_dir() else []
     methods = method or found
     if not methods or any(m not in found for m in methods):
@@ -194,8 +200,8 @@ def tune_choose(
         raise UserError(f"no tuning runs of {missing} under {root}")
     parts = []
     for m in methods:
-        df = pooled_frame(sorted(root.glob(f"*/{m}")))
-        chosen, active = choose_pooled(df, diversity=m.startswith("div-"))
+        df = pooled_frame(sorted(root.glob(f"*/{m}")), flags=section == "mujoco")
+        chosen, active = choose_pooled(df, diversity="div-" in m)
         df.to_csv(root / f"pooled_{m}.csv", index=False)
         parts.append(pooled_markdown(df, m, chosen))
         console.print(f"{m}: {chosen}{'' if active else ' (inactive)'}", markup=False)

@@ -64,3 +64,48 @@ def test_round2_choice_skips_unfinished_settings_and_needs_diagnostics():
     assert choose_pooled(df, False)[0] == {"lr": 0.002}
     with pytest.raises(ValueError, match="diagnostics"):
         choose_pooled(_pooled([1.0, 0.5], [1.0, 1.0], [0.1, 0.1]), True)
+
+
+def test_mujoco_choice_prefers_an_unflagged_active_setting():
+    from divrepro.report.pooled_tuning import choose_pooled
+
+    df = _pooled([1.0, 0.5, 0.2], [1.0, 1.0, 1.0], [0.1, 0.1, 0.1], [True, True, False],
+                 [0.9, 0.9, 0.1]).assign(flagged=[True, False, False])
+    # the best keeping is flagged and the inactive one never counts: the unflagged active one
+    assert choose_pooled(df, True) == ({"lr": 0.002}, True)
+    # every active setting flagged: the best of them, flag or not
+    assert choose_pooled(df.assign(flagged=True), True) == ({"lr": 0.001}, True)
+    # a baseline ignores flags (the protocol flags Div-DDPG's choice only)
+    assert choose_pooled(df, False)[0] == {"lr": 0.001}
+
+
+def test_mujoco_pooled_frame_flags_a_saturated_setting_and_the_cli_chooses(tmp_path):
+    """On a copy of committed MuJoCo round 2 tuning runs (DDPG (OU), SparseReacher): a
+    setting whose actor is saturated in all its runs is flagged, the others are not; `tune
+    choose --section mujoco` writes the flags column."""
+    import shutil
+    from pathlib import Path
+
+    from support import cli
+
+    from divrepro.report.pooled_tuning import pooled_frame
+
+    src = Path("results/tune-mujoco-r2/tune/mujoco/SparseReacher/ddpg-ou")
+    dst = tmp_path / "tune" / "mujoco" / "SparseReacher" / "ddpg-ou"
+    for setting in ("ou_sigma=0.2", "ou_sigma=0.3"):
+        shutil.copytree(src / setting, dst / setting)
+    for run in (dst / "ou_sigma=0.3").glob("seed-*"):
+        progress = pd.read_csv(run / "progress.csv.gz")
+        progress["saturated_share"] = 1.0
+        progress.to_csv(run / "progress.csv.gz", index=False)
+    df = pooled_frame([dst], flags=True).set_index("setting")
+    assert df.loc["ou_sigma=0.3", "flagged"] and not df.loc["ou_sigma=0.2", "flagged"]
+    assert "flagged" not in pooled_frame([dst]).columns  # the gridworld's frame is unchanged
+    code, _, err = cli("tune", "choose", "--runs-dir", str(tmp_path), "--section", "mujoco")
+    assert code == 0, err
+    assert "| flagged |" in (tmp_path / "tune" / "mujoco" / "pooled.md").read_text()
+    # both keep 1.0 and find it in every run; 0.3 finds it sooner, and a baseline's choice
+    # reads no flag (the protocol's flag step is Div-DDPG's)
+    assert "ddpg-ou: {'ou_sigma': 0.3}" in err
+    code, _, err = cli("tune", "choose", "--runs-dir", str(tmp_path), "--section", "atari")
+    assert code == 2 and "unknown --section" in err
