@@ -90,7 +90,7 @@ def test_mujoco_pooled_frame_flags_a_saturated_setting_and_the_cli_chooses(tmp_p
 
     from divrepro.report.pooled_tuning import pooled_frame
 
-    src = Path("results/tune-mujoco-r2/tune/mujoco/SparseReacher/ddpg-ou")
+    src = Path(__file__).parents[2] / "results/tune-mujoco-r2/tune/mujoco/SparseReacher/ddpg-ou"
     dst = tmp_path / "tune" / "mujoco" / "SparseReacher" / "ddpg-ou"
     for setting in ("ou_sigma=0.2", "ou_sigma=0.3"):
         shutil.copytree(src / setting, dst / setting)
