@@ -12,6 +12,11 @@ source scripts/python.sh
 STEP=${STEP:-tune}
 # a run exported by an earlier session (results/ is committed, runs/ is not) is finished:
 # copied back, it is skipped, so a step split across sessions resumes where the last one ended
+mujoco() { divrepro mujoco --runs-dir runs/mujoco-r2 "$@"; }
+# the lanes export as their pieces finish, one at a time (flock)
+ex() { mkdir -p runs/mujoco-r2
+       flock runs/mujoco-r2/.export.lock divrepro export --runs-dir runs/mujoco-r2 \
+         --out results/mujoco-r2; }
 resume_from() { if [ -d "$1" ]; then mkdir -p "$2" && cp -rn "$1/." "$2/"; fi; }
 case "$STEP" in
   tune)
@@ -28,17 +33,22 @@ case "$STEP" in
     divrepro tune choose --runs-dir runs/tune-mujoco-r2 --section mujoco
     divrepro export --runs-dir runs/tune-mujoco-r2 --out results/tune-mujoco-r2 ;;
   sparse)
+    # SparseHalfCheetah (200K steps) is split by seeds so the lanes finish together; a
+    # member equals its solo run, so the split changes no run. Each piece is exported as it
+    # finishes: a session may end without warning and only commits survive.
     resume_from results/mujoco-r2 runs/mujoco-r2
-    ( divrepro mujoco --task SparseReacher --seeds 10 --runs-dir runs/mujoco-r2 ) & lane1=$!
-    ( divrepro mujoco --task SparseHalfCheetah --seeds 10 --runs-dir runs/mujoco-r2 ) & lane2=$!
-    wait "$lane1"; wait "$lane2"
-    divrepro export --runs-dir runs/mujoco-r2 --out results/mujoco-r2 ;;
+    ( mujoco --task SparseHalfCheetah --seed 0 --seed 1 --seed 2 --seed 3 --seed 4; ex ) & lane1=$!
+    ( mujoco --task SparseReacher --seeds 10; ex
+      mujoco --task SparseHalfCheetah --seed 5 --seed 6 --seed 7 --seed 8 --seed 9; ex ) & lane2=$!
+    wait "$lane1"; wait "$lane2" ;;
   dense)
+    # 1M steps of 4 methods x 5 seeds is 2-3 h a task on one core, and a run's replay is too
+    # big to commit, so each task runs in two pieces (seeds 0-1, then 2-4) that each finish
+    # within a session, exported as they finish.
     resume_from results/mujoco-r2 runs/mujoco-r2
-    ( for t in HalfCheetah Pusher Striker; do
-        divrepro mujoco --task "$t" --seeds 5 --runs-dir runs/mujoco-r2; done ) & lane1=$!
-    ( for t in Humanoid Thrower; do
-        divrepro mujoco --task "$t" --seeds 5 --runs-dir runs/mujoco-r2; done ) & lane2=$!
-    wait "$lane1"; wait "$lane2"
-    divrepro export --runs-dir runs/mujoco-r2 --out results/mujoco-r2 ;;
+    dense() { mujoco --task "$1" --seed 0 --seed 1; ex
+              mujoco --task "$1" --seed 2 --seed 3 --seed 4; ex; }
+    ( for t in HalfCheetah Pusher Striker; do dense "$t"; done ) & lane1=$!
+    ( for t in Humanoid Thrower; do dense "$t"; done ) & lane2=$!
+    wait "$lane1"; wait "$lane2" ;;
 esac
