@@ -33,22 +33,28 @@ case "$STEP" in
     divrepro tune choose --runs-dir runs/tune-mujoco-r2 --section mujoco
     divrepro export --runs-dir runs/tune-mujoco-r2 --out results/tune-mujoco-r2 ;;
   sparse)
-    # SparseHalfCheetah (200K steps) is split by seeds so the lanes finish together; a
-    # member equals its solo run, so the split changes no run. Each piece is exported as it
-    # finishes: a session may end without warning and only commits survive.
+    # Each (task, method) trains its 10 seeds as one ensemble; the lanes take one baseline and
+    # one Div-DDPG variant of each task (about an hour each on the 2 cores), and each cell is
+    # exported as it finishes: a session may end without warning and only commits survive.
     resume_from results/mujoco-r2 runs/mujoco-r2
-    ( mujoco --task SparseHalfCheetah --seed 0 --seed 1 --seed 2 --seed 3 --seed 4; ex ) & lane1=$!
-    ( mujoco --task SparseReacher --seeds 10; ex
-      mujoco --task SparseHalfCheetah --seed 5 --seed 6 --seed 7 --seed 8 --seed 9; ex ) & lane2=$!
+    cell() { mujoco --task "$1" --method "$2" --seeds 10; ex; }
+    ( cell SparseHalfCheetah ddpg-ou; cell SparseHalfCheetah ddpg-div-dis
+      cell SparseReacher ddpg-param; cell SparseReacher ddpg-div-linear ) & lane1=$!
+    ( cell SparseHalfCheetah ddpg-param; cell SparseHalfCheetah ddpg-div-linear
+      cell SparseReacher ddpg-ou; cell SparseReacher ddpg-div-dis ) & lane2=$!
     wait "$lane1"; wait "$lane2" ;;
   dense)
-    # 1M steps of 4 methods x 5 seeds is 2-3 h a task on one core, and a run's replay is too
-    # big to commit, so each task runs in two pieces (seeds 0-1, then 2-4) that each finish
-    # within a session, exported as they finish.
+    # Each (task, method) trains seeds 0-4 as one ensemble, about an hour or more on one core
+    # (a run's replay is too big to commit, so a cell must finish within a session); the lanes
+    # take the cells in turn and export each as it finishes.
     resume_from results/mujoco-r2 runs/mujoco-r2
-    dense() { mujoco --task "$1" --seed 0 --seed 1; ex
-              mujoco --task "$1" --seed 2 --seed 3 --seed 4; ex; }
-    ( for t in HalfCheetah Pusher Striker; do dense "$t"; done ) & lane1=$!
-    ( for t in Humanoid Thrower; do dense "$t"; done ) & lane2=$!
+    cells=()
+    for t in HalfCheetah Humanoid Pusher Thrower Striker; do
+      for m in ddpg-ou ddpg-param ddpg-div-dis ddpg-div-linear; do cells+=("$t:$m"); done
+    done
+    lane() { for ((k = $1; k < ${#cells[@]}; k += 2)); do
+               mujoco --task "${cells[k]%%:*}" --method "${cells[k]#*:}" --seeds 5; ex; done; }
+    ( lane 0 ) & lane1=$!
+    ( lane 1 ) & lane2=$!
     wait "$lane1"; wait "$lane2" ;;
 esac
