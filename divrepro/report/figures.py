@@ -248,24 +248,33 @@ def panel_grid(n: int, panel_size: tuple[float, float], max_cols: int = 4
     return fig, list(axes.flat[:n])
 
 
-def mujoco_curves(runs: list[Run], out_dir: Path, points: int = 100, y: str = "return"
-                  ) -> list[Path]:
-    """Fig. 5 layout: one panel per task and budget (a short run and a paper-budget run of a
-    task are not pooled), median and IQR over seeds of the last-10 return; with ``y`` =
-    "on_back_share", the half-cheetah panels of the share of steps on its back instead
-    (envs/posture.py)."""
-    groups: dict[tuple[str, int], dict[str, list[Run]]] = {}
+def mujoco_panels(runs: list[Run], y: str = "return"
+                  ) -> dict[tuple[str, int, str], dict[str, list[Run]]]:
+    """Fig. 5's panels: (task, budget, DDPG network) -> method -> its runs. A short run and a
+    paper-budget run of a task are not pooled, nor round 1's network and Baselines'; with
+    ``y`` other than "return", only runs that logged that column."""
+    groups: dict[tuple[str, int, str], dict[str, list[Run]]] = {}
     for run in runs:
         if run.section == "mujoco" and (y == "return" or _logged(run, y)):
-            key = (run.spec["env"]["task"], int(run.result.get("steps", 0)))
+            key = (run.spec["env"]["task"], int(run.result.get("steps", 0)), run.network)
             groups.setdefault(key, {}).setdefault(run.method, []).append(run)
+    return groups
+
+
+def mujoco_curves(runs: list[Run], out_dir: Path, points: int = 100, y: str = "return"
+                  ) -> list[Path]:
+    """Fig. 5 layout: one panel per :func:`mujoco_panels` key, median and IQR over seeds of the
+    last-10 return; with ``y`` = "on_back_share", the half-cheetah panels of the share of
+    steps on its back instead (envs/posture.py)."""
+    groups = mujoco_panels(runs, y)
     if not groups:
         return []
     panels = sorted(groups)
     fig, axes = panel_grid(len(panels), (4.5, 3.4))
-    for ax, (task, budget) in zip(axes, panels):
-        _median_iqr_panel(ax, groups[(task, budget)], DDPG_COLORS, points=points, y=y)
-        ax.set_title(f"{task} ({budget:,} steps per seed)", fontsize=10)
+    for ax, (task, budget, network) in zip(axes, panels):
+        _median_iqr_panel(ax, groups[(task, budget, network)], DDPG_COLORS, points=points, y=y)
+        net = "" if network == "round1" else f", {network} network"
+        ax.set_title(f"{task} ({budget:,} steps per seed{net})", fontsize=10)
         ax.set_xlabel("env steps")
         ax.set_ylabel("last-10-episode " + ("return" if y == "return" else "share on its back"))
         ax.legend(fontsize=7)

@@ -234,6 +234,20 @@ def test_posture_figure_only_from_runs_that_logged_the_torso(tmp_path):
     assert [p.name for p in paths] == ["mujoco_posture.png"] and paths[0].stat().st_size > 0
 
 
+def test_mujoco_panels_keep_networks_and_budgets_apart():
+    from divrepro.report.figures import mujoco_panels
+
+    old = [_ddpg_run("SparseReacher", "ddpg-ou", k, 100_000) for k in range(2)]
+    new = _ddpg_run("SparseReacher", "ddpg-ou", 0, 100_000)
+    new.spec["network"] = "baselines"
+    short = _ddpg_run("SparseReacher", "ddpg-div-dis", 0, 1_000)
+    panels = mujoco_panels([*old, new, short])
+    assert sorted(panels) == [("SparseReacher", 1_000, "round1"),
+                              ("SparseReacher", 100_000, "baselines"),
+                              ("SparseReacher", 100_000, "round1")]
+    assert len(panels[("SparseReacher", 100_000, "round1")]["ddpg-ou"]) == 2
+
+
 def _freeway_run(method: str, seed: int, returns: list[float],
                  grad_share: float | None = None) -> Run:
     """Ten episodes over 1M agent steps (one every 100K) with the given returns."""
