@@ -44,16 +44,19 @@ case "$STEP" in
       cell SparseReacher ddpg-ou; cell SparseReacher ddpg-div-dis ) & lane2=$!
     wait "$lane1"; wait "$lane2" ;;
   dense)
-    # Each (task, method) trains seeds 0-4 as one ensemble, about an hour or more on one core
-    # (a run's replay is too big to commit, so a cell must finish within a session); the lanes
-    # take the cells in turn and export each as it finishes.
+    # Each (task, method) trains seeds 0-4 as one ensemble, about an hour on one core for
+    # HalfCheetah (a run's replay is too big to commit, so a cell must finish within a
+    # session); the lanes take the cells in turn and export each as it finishes.
     resume_from results/mujoco-r2 runs/mujoco-r2
     cells=()
     for t in HalfCheetah Humanoid Pusher Thrower Striker; do
       for m in ddpg-ou ddpg-param ddpg-div-dis ddpg-div-linear; do cells+=("$t:$m"); done
     done
+    # (checkpoints every 100K steps, not 10K: at 1M steps a seed's checkpoint grows to about
+    # 200 MB, and writing five of them every 10K steps took a large share of the time)
     lane() { for ((k = $1; k < ${#cells[@]}; k += 2)); do
-               mujoco --task "${cells[k]%%:*}" --method "${cells[k]#*:}" --seeds 5; ex; done; }
+               mujoco --task "${cells[k]%%:*}" --method "${cells[k]#*:}" --seeds 5 \
+                 --checkpoint-every 100000; ex; done; }
     ( lane 0 ) & lane1=$!
     ( lane 1 ) & lane2=$!
     wait "$lane1"; wait "$lane2" ;;
