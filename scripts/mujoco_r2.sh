@@ -52,8 +52,9 @@ case "$STEP" in
     for t in HalfCheetah Humanoid Pusher Thrower Striker; do
       for m in ddpg-ou ddpg-param ddpg-div-dis ddpg-div-linear; do cells+=("$t:$m"); done
     done
-    # (checkpoints every 100K steps, not 10K: at 1M steps a seed's checkpoint grows to about
-    # 200 MB, and writing five of them every 10K steps took a large share of the time)
+    # (checkpoints every 100K steps, not 10K: a seed's checkpoint grows to about 200 MB, and
+    # the default wrote five of them every ~30 s of a HalfCheetah cell; runs/ does not outlive
+    # a session, so checkpoints only guard against a crash within one)
     lane() { for ((k = $1; k < ${#cells[@]}; k += 2)); do
                mujoco --task "${cells[k]%%:*}" --method "${cells[k]#*:}" --seeds 5 \
                  --checkpoint-every 100000; ex; done; }
