@@ -62,8 +62,10 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-@pytest.fixture
+@pytest.fixture(scope="module")
 def ray_head():
+    """One local head for this file's Ray tests (a head takes ~10 s to start and stop; the
+    killed-worker test kills a run's worker process, never the head)."""
     import ray  # noqa: F401  (a test dependency: fail, never skip, when it is missing)
 
     # the ray CLI beside this interpreter, whether or not the venv's bin is on PATH
@@ -143,9 +145,15 @@ def _atari_sweep(runs: Path, *extra: str) -> subprocess.CompletedProcess:
     return subprocess.run(cmd, env=ENV, capture_output=True, text=True, timeout=600)
 
 
-def test_atari_sweep_local_then_rerun_skips(tmp_path):
-    runs = tmp_path / "runs"
-    r = _atari_sweep(runs, "--workers", "2")
+@pytest.fixture(scope="module")
+def local_atari_sweep(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
+    """The local sweep, run once: the rerun test and the Ray test's reference both read it."""
+    runs = tmp_path_factory.mktemp("atari-local") / "runs"
+    return runs, _atari_sweep(runs, "--workers", "2")
+
+
+def test_atari_sweep_local_then_rerun_skips(local_atari_sweep):
+    runs, r = local_atari_sweep
     assert r.returncode == 0, r.stderr
     assert "2 runs trained" in r.stdout + r.stderr
     for method in ("dqn", "a2c"):
@@ -156,12 +164,12 @@ def test_atari_sweep_local_then_rerun_skips(tmp_path):
     assert r.returncode == 0 and "0 runs trained, 2 already finished" in r.stdout + r.stderr
 
 
-def test_atari_sweep_on_a_local_ray_head(ray_head, tmp_path):
+def test_atari_sweep_on_a_local_ray_head(ray_head, local_atari_sweep, tmp_path):
     runs = tmp_path / "runs"
     r = _atari_sweep(runs, "--launcher", "ray", "--address", ray_head, "--workers", "2")
     assert r.returncode == 0, r.stderr
-    ref = tmp_path / "ref"
-    assert _atari_sweep(ref, "--workers", "1").returncode == 0
+    ref, local = local_atari_sweep
+    assert local.returncode == 0, local.stderr
     for method in ("dqn", "a2c"):
         rel = Path("atari/Freeway") / method / "seed-0"
         # no Freeway episode ends within the smoke budget, so the logs are header-only: the

@@ -1,5 +1,5 @@
 """Atari section: ICM, NoisyLinear, Eq. 7 and n-step returns by hand; the frame-once replay;
-every method at the smoke budget; A2C and DQN learning CartPole through the Atari code path."""
+every method at the smoke budget (learning CartPole is in test_atari_learning.py)."""
 
 import math
 
@@ -13,16 +13,8 @@ from divrepro.algos import a2c, a2c_trainer, dqn_trainer
 from divrepro.algos.icm import ICM, forward_loss, icm_loss, intrinsic_reward, inverse_loss
 from divrepro.core.frame_replay import FrameReplay
 from divrepro.core.noisy import NoisyLinear, factorised_noise
-from divrepro.core.precision import cpu_has_native_bf16
 from divrepro.envs.atari import EpisodeTracker, make_env
 from divrepro.sections import atari as ar
-
-# Learning under bf16 is checked where bf16 is cheap (a GPU, or a CPU with bf16 instructions);
-# on an AVX2-only CPU it is emulated, 7x slower, and the dtype test below covers it instead.
-BF16_IS_CHEAP = torch.cuda.is_available() or cpu_has_native_bf16()
-PRECISIONS_TO_LEARN = ["fp32", pytest.param("bf16", marks=pytest.mark.skipif(
-    not BF16_IS_CHEAP, reason="bf16 is emulated on this CPU (7x slower): the dtype test "
-    "test_bf16_runs_the_training_passes_in_bfloat16 checks it here"))]
 
 
 def test_icm_losses_and_intrinsic_reward_by_hand():
@@ -176,15 +168,6 @@ def test_every_method_runs_the_smoke_budget_on_freeway(method, tmp_path):
     assert list(progress.columns[:2]) == ["step", "frames"]
     result = (out[0].path / "result.json").read_text()
     assert f'"steps": {ar.SMOKE_STEPS}' in result
-
-
-@pytest.mark.parametrize("precision", PRECISIONS_TO_LEARN)
-def test_a2c_learns_cartpole_through_the_atari_code_path(precision):
-    cfg = a2c.A2CConfig(method="a2c", total_steps=60_000, num_envs=8, precision=precision)
-    trainer = a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
-    trainer.run()
-    returns = [r["return"] for r in trainer.rows[0]]
-    assert np.mean(returns[-20:]) > 150, returns[-20:]  # random play: about 22
 
 
 def test_div_a2c_freezes_priors_keeps_the_latest_five():
@@ -386,16 +369,6 @@ def test_div_a2c_with_tied_priors_and_its_diagnostics(tie, active):
     assert w["updates"] == 1 and w["distance_mean"] > 1e-4
     assert (w["grad_share"] > 1e-3) if active else (w["grad_share"] == 0.0)
 
-
-@pytest.mark.parametrize("precision", PRECISIONS_TO_LEARN)
-def test_dqn_learns_cartpole_through_the_atari_code_path(precision):
-    cfg = atari_dqn_config(method="dqn", total_steps=20_000, learning_starts=1_000, lr=1e-3,
-                             train_freq=1, target_update=500, buffer_size=20_000, eps_final=0.02,
-                             precision=precision)
-    trainer = dqn_trainer.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
-    trainer.run()
-    returns = [r["return"] for r in trainer.rows[0]]
-    assert np.mean(returns[-20:]) > 120, returns[-20:]  # random play: about 22
 
 
 def test_div_a2c_smoke_config_uses_priors_on_atari():
