@@ -2,9 +2,11 @@
 # MuJoCo, round 2 (REPRODUCE.md, "MuJoCo, round 2"), on the baselines network: STEP=tune (the
 # default) runs the tuning grids (6 settings x 3 seeds on SparseReacher and SparseHalfCheetah
 # per method) in two lanes, then the protocol's choice (`divrepro tune choose --section
-# mujoco`); STEP=sparse the evaluation on the sparse tasks (seeds 0-9) and STEP=dense Fig. 5's
-# dense panels at 1M steps (seeds 0-4), both once the round-2 presets are in
-# PRESETS["baselines"] of divrepro/sections/mujoco.py. Resumable: rerun to continue.
+# mujoco`); STEP=tune-dis round 2b's grid for Div-DDPG (Dis), delta on D's measured scale
+# (REPRODUCE.md, "MuJoCo, round 2b"); STEP=sparse the evaluation on the sparse tasks (seeds
+# 0-9) and STEP=dense Fig. 5's dense panels at 1M steps (seeds 0-4), both once the round-2
+# presets are in PRESETS["baselines"] of divrepro/sections/mujoco.py. Resumable: rerun to
+# continue.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -32,6 +34,13 @@ case "$STEP" in
     wait "$lane1"; wait "$lane2"
     divrepro tune choose --runs-dir runs/tune-mujoco-r2 --section mujoco
     divrepro export --runs-dir runs/tune-mujoco-r2 --out results/tune-mujoco-r2 ;;
+  tune-dis)
+    resume_from results/tune-mujoco-r2b runs/tune-mujoco-r2b
+    divrepro tune mujoco --task SparseReacher --task SparseHalfCheetah \
+      --runs-dir runs/tune-mujoco-r2b --method ddpg-div-dis \
+      --grid clip_c=0.2,1.0 --grid delta=0.5,1.0,2.0
+    divrepro tune choose --runs-dir runs/tune-mujoco-r2b --section mujoco
+    divrepro export --runs-dir runs/tune-mujoco-r2b --out results/tune-mujoco-r2b ;;
   sparse)
     # Each (task, method) trains its 10 seeds as one ensemble; the lanes take one baseline and
     # one Div-DDPG variant of each task (about an hour each on the 2 cores), and each cell is
@@ -58,7 +67,8 @@ case "$STEP" in
     lane() { for ((k = $1; k < ${#cells[@]}; k += 2)); do
                mujoco --task "${cells[k]%%:*}" --method "${cells[k]#*:}" --seeds 5 \
                  --checkpoint-every 100000; ex; done; }
-    ( lane 0 ) & lane1=$!
-    ( lane 1 ) & lane2=$!
-    wait "$lane1"; wait "$lane2" ;;
+    # LANES="0" (or "1") runs one lane's cells only, beside other work on the other core
+    pids=()
+    for l in ${LANES:-0 1}; do ( lane "$l" ) & pids+=($!); done
+    for p in "${pids[@]}"; do wait "$p"; done ;;
 esac
