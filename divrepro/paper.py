@@ -33,6 +33,10 @@ TABLE1: dict[tuple[str, int, str], float] = {
 # Sec. 4.4's sparse tasks: budgets read off Fig. 5's x-axes (the text gives none).
 MUJOCO_SPARSE_STEPS: dict[str, int] = {"SparseHalfCheetah": 200_000, "SparseReacher": 100_000}
 
+# Fig. 5 (a)-(e), the dense tasks, in the paper's panel order; their budget from its x-axes.
+MUJOCO_DENSE_TASKS = ("Humanoid", "HalfCheetah", "Pusher", "Thrower", "Striker")
+MUJOCO_DENSE_STEPS = 1_000_000
+
 # Sec. 4.3's Atari budget in agent steps: 40M frames (the x-axes of Figs. 3-4 run to 10M).
 ATARI_PAPER_STEPS = 10_000_000
 

@@ -33,16 +33,16 @@ def final_scores(runs: list[Run], section: str) -> pd.DataFrame:
                      section == "mujoco" else None,
                      # None for a baseline, or a run older than the diagnostics
                      "active": run.active_share,
-                     "on_back": _ends_on_back(run),
+                     "on_back": ends_on_back(run),
                      "sparse": sparse,
                      "first_reward": first_reward_step(run) if sparse else np.nan,
                      "network": run.network if section == "mujoco" else "-",
                      # exploration-phase shares: the actor at its tanh bound, alpha at its cap
                      "saturated": saturated_share(run.progress, run.budget_steps),
                      "cap": run.cap_share,
-                     "length": _last_ten(run, "length"),
-                     "height": _last_ten(run, "torso_height"),
-                     "lean": _last_ten(run, "torso_lean")})
+                     "length": last_ten_mean(run, "length"),
+                     "height": last_ten_mean(run, "torso_height"),
+                     "lean": last_ten_mean(run, "torso_lean")})
     if not rows:
         return pd.DataFrame()
     df = pd.DataFrame(rows)
@@ -77,7 +77,7 @@ def _sparse(cell: str) -> bool:
     return cell.startswith("Sparse") or cell in SPARSE_GAMES
 
 
-def _last_ten(run: Run, column: str) -> float | None:
+def last_ten_mean(run: Run, column: str) -> float | None:
     """The mean of ``column`` over the run's last ten episodes (None if it logs none)."""
     if column not in run.progress.columns or not len(run.progress):
         return None
@@ -105,7 +105,7 @@ def first_reward_step(run: Run) -> float:
     return float(found.iloc[0]) if len(found) else np.nan
 
 
-def _ends_on_back(run: Run) -> float | None:
+def ends_on_back(run: Run) -> float | None:
     """1.0 if the run's last ten episodes spent, at the median, most of their steps with the
     torso on its back (the paper's HalfCheetah local optimum, envs/posture.py), 0.0 if not;
     None off the half-cheetahs or for a run older than the posture columns."""

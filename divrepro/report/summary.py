@@ -14,7 +14,13 @@ from divrepro.activity import (
     late_active_share,
     saturated_share,
 )
-from divrepro.paper import ATARI_PAPER_STEPS, METHOD_LABELS, MUJOCO_SPARSE_STEPS
+from divrepro.paper import (
+    ATARI_PAPER_STEPS,
+    METHOD_LABELS,
+    MUJOCO_DENSE_STEPS,
+    MUJOCO_DENSE_TASKS,
+    MUJOCO_SPARSE_STEPS,
+)
 from divrepro.report.claims import (
     claim_strata,
     gridworld_cells,
@@ -22,7 +28,7 @@ from divrepro.report.claims import (
     stratified_permutation_p,
 )
 from divrepro.report.load import Run, condition_label
-from divrepro.report.scores import first_reward_step
+from divrepro.report.scores import ends_on_back, first_reward_step, last_ten_mean
 from divrepro.report.two_claims import finding, found, keeping
 from divrepro.stats import MIN_SEEDS, first_success_fraction, stratified_diff_ci
 
@@ -190,6 +196,71 @@ def mujoco_claims(runs: list[Run]) -> list[Claim]:
     return out
 
 
+def mujoco_dense_claims(runs: list[Run]) -> list[Claim]:
+    """Fig. 5's dense panels at the paper's 1M steps, per DDPG network: each Div-DDPG variant
+    against each baseline on each task, "ends with higher rewards" read as each seed's mean
+    return over its last ten episodes, Div minus baseline (bootstrap CI and permutation p of
+    the one stratum; REPRODUCE.md, "MuJoCo, round 2", Evaluation). Not a test from an inactive
+    Div cell; beside it the flags and the behaviour the paper describes on the task."""
+    cells: dict[tuple[str, str, str], list[Run]] = {}
+    for r in runs:
+        task = r.spec["env"].get("task")
+        if (r.section == "mujoco" and task in MUJOCO_DENSE_TASKS
+                and int(r.result.get("steps", 0)) == MUJOCO_DENSE_STEPS):
+            cells.setdefault((r.network, task, r.method), []).append(r)
+    out = []
+    for network in sorted({k[0] for k in cells}):
+        where = " (round 1's network)" if network == "round1" else ""
+        for task in [t for t in MUJOCO_DENSE_TASKS if any(k[:2] == (network, t) for k in cells)]:
+            for div, div_label in DIV_DDPG.items():
+                for base, base_label in DDPG_BASELINES.items():
+                    if (network, task, div) not in cells or (network, task, base) not in cells:
+                        continue
+                    div_runs, base_runs = cells[(network, task, div)], cells[(network, task, base)]
+                    share, active = cell_activity([r.active_share for r in div_runs])
+                    flags = cell_flags([saturated_share(r.progress, r.budget_steps)
+                                        for r in div_runs], [r.cap_share for r in div_runs])
+                    evidence = ("active share " + _activity_note(div_runs, share, active)
+                                + "".join(f"; flagged: {f}" for f in flags)
+                                + _behaviour(task, div_label, div_runs, base_label, base_runs))
+                    strata = [(_last_ten_returns(div_runs), _last_ten_returns(base_runs))]
+                    out.append(pooled_claim(
+                        "mujoco", f"{div_label} ends with a higher return than {base_label} on "
+                        f"{task} (last ten episodes){where}", strata if active else [],
+                        f"last-10 return, {div_label} minus baseline", 1,
+                        "the diversity term was inactive or not logged",
+                        f"{task} {MUJOCO_DENSE_STEPS:,} steps per seed",
+                        f"{min(len(div_runs), len(base_runs))} per cell", evidence))
+    return out
+
+
+def _last_ten_returns(runs: list[Run]) -> np.ndarray:
+    """Each run's mean return over its last ten episodes (n,), from its result.json."""
+    return np.array([r.result["last10_return"] for r in runs], dtype=np.float64)
+
+
+def _behaviour(task: str, div_label: str, div_runs: list[Run], base_label: str,
+               base_runs: list[Run]) -> str:
+    """What the paper says the baselines do on ``task``, measured for both sides: the
+    half-cheetah's seeds ending on their back; the humanoid's last-ten episode length (a fall
+    ends an episode) and torso height, medians over seeds; "" elsewhere."""
+    sides = ((div_label, div_runs), (base_label, base_runs))
+    if task == "HalfCheetah":
+        def on_back(rs: list[Run]) -> str:
+            known = [x for x in map(ends_on_back, rs) if x is not None]
+            return f"{int(sum(known))} of {len(known)}" if known else "not logged"
+        return "; seeds ending on their back: " + ", ".join(
+            f"{label} {on_back(rs)}" for label, rs in sides)
+    if task == "Humanoid":
+        def median_of(rs: list[Run], column: str, fmt: str) -> str:
+            known = [x for x in (last_ten_mean(r, column) for r in rs) if x is not None]
+            return format(float(np.median(known)), fmt) if known else "not logged"
+        return "; last-ten episode length / torso height (median seed): " + ", ".join(
+            f"{label} {median_of(rs, 'length', '.0f')} / {median_of(rs, 'torso_height', '.2f')}"
+            for label, rs in sides)
+    return ""
+
+
 def _first_fractions(runs: list[Run]) -> np.ndarray:
     """Each run's first rewarded episode's env step / budget, 1.0 for a run with none (n,)."""
     return np.array([first_success_fraction(r.progress["step"].to_numpy(),
@@ -301,7 +372,8 @@ def scoring_share(run: Run, budget: int) -> float:
 
 
 def summary_claims(runs: list[Run]) -> list[Claim]:
-    return gridworld_claims(runs) + mujoco_claims(runs) + atari_claims(runs)
+    return (gridworld_claims(runs) + mujoco_claims(runs) + mujoco_dense_claims(runs)
+            + atari_claims(runs))
 
 
 def summary_markdown(claims: list[Claim]) -> str:

@@ -388,3 +388,48 @@ def test_freeway_rounds_never_share_a_div_cell():
     assert "none" not in first.evidence.split("Div-A2C (Pro) ")[-1]  # round 1's seeds left out
     (first_old, _) = [c for c in atari_claims(old + base) if "(Pro)" in c.claim]
     assert "(round 1's P and tie rule)" in first_old.claim
+
+
+def _dense(task: str, method: str, last10s: list[float], grad_share: float | None = None,
+           steps: int = 1_000_000, **columns: float) -> list[Run]:
+    runs = []
+    for k, v in enumerate(last10s):
+        r = _ddpg_run(task, method, k, steps, grad_share=grad_share)
+        r.spec["network"] = "baselines"
+        r.result["last10_return"] = v
+        for name, value in columns.items():
+            r.progress[name] = value
+        runs.append(r)
+    return runs
+
+
+def test_dense_panel_claims_read_last_ten_returns_per_task_and_set_inactive_cells_apart():
+    """HalfCheetah at 1M steps: Div-Linear (active) 3000-3004 against OU 1000-1004 is
+    supported by +2000.0; Div-Dis (inactive) is not a test; a 20K run is not the paper's
+    budget; a 4-seed panel is undecided; Humanoid's evidence shows episode length and height."""
+    from divrepro.report.summary import mujoco_dense_claims
+
+    runs = (_dense("HalfCheetah", "ddpg-div-linear", [3000.0 + k for k in range(5)], 0.5,
+                   on_back_share=0.0)
+            + _dense("HalfCheetah", "ddpg-div-dis", [9000.0] * 5, 0.001, on_back_share=0.0)
+            + _dense("HalfCheetah", "ddpg-ou", [1000.0 + k for k in range(5)],
+                     on_back_share=0.9)
+            + _dense("HalfCheetah", "ddpg-param", [0.0] * 5, steps=20_000)
+            + _dense("Humanoid", "ddpg-div-linear", [500.0] * 4, 0.5, length=300.0,
+                     torso_height=1.2)
+            + _dense("Humanoid", "ddpg-ou", [400.0] * 4, length=60.0, torso_height=0.9))
+    claims = {c.claim: c for c in mujoco_dense_claims(runs)}
+    assert len(claims) == 3  # no parameter noise at 1M; Humanoid has no Div-Dis cell
+    lin = claims["Div-DDPG (Linear) ends with a higher return than DDPG with OU noise on "
+                 "HalfCheetah (last ten episodes)"]
+    assert lin.verdict == "supported" and "+2000.0 (95% CI" in lin.statistic
+    assert lin.seeds == "5 per cell" and lin.budget == "HalfCheetah 1,000,000 steps per seed"
+    assert ("seeds ending on their back: Div-DDPG (Linear) 0 of 5, DDPG with OU noise 5 of 5"
+            in lin.evidence)
+    dis = claims["Div-DDPG (Dis) ends with a higher return than DDPG with OU noise on "
+                 "HalfCheetah (last ten episodes)"]
+    assert dis.verdict.startswith("not a test") and "(inactive)" in dis.evidence
+    hum = claims["Div-DDPG (Linear) ends with a higher return than DDPG with OU noise on "
+                 "Humanoid (last ten episodes)"]
+    assert hum.verdict.startswith("undecided") and hum.seeds == "4 per cell"
+    assert "Div-DDPG (Linear) 300 / 1.20, DDPG with OU noise 60 / 0.90" in hum.evidence
