@@ -57,8 +57,9 @@ def _cpuinfo(field: str) -> str | None:
     try:
         with open("/proc/cpuinfo") as f:
             for line in f:
-                if line.startswith(field):
-                    return line.split(":", 1)[1].strip()
+                key, sep, value = line.partition(":")
+                if sep and key.strip() == field:
+                    return value.strip()
     except OSError:
         pass
     return None
@@ -67,6 +68,13 @@ def _cpuinfo(field: str) -> str | None:
 def cpu_model() -> str:
     """The CPU's model name (/proc/cpuinfo on Linux), else what platform says."""
     return _cpuinfo("model name") or platform.processor() or platform.machine()
+
+
+def cpu_family() -> str | None:
+    """'family/model' of the CPU (/proc/cpuinfo), e.g. '25/17': two CPUs with one model name
+    ("AMD EPYC") can differ in instruction sets, hence in torch's rounding. None off Linux."""
+    family, model = _cpuinfo("cpu family"), _cpuinfo("model")
+    return f"{family}/{model}" if family and model else None
 
 
 def cpu_flags() -> list[str]:
@@ -105,7 +113,8 @@ def record() -> dict[str, Any]:
     """This process's numerics, for config.json's ``meta``: the CPU, the instruction set
     torch dispatches to, the BLAS and oneDNN versions, the switches in force, the threads.
     Without torch loaded, only what needs no torch."""
-    out: dict[str, Any] = {"mode": current_mode(), "cpu": cpu_model(), "flags": cpu_flags(),
+    out: dict[str, Any] = {"mode": current_mode(), "cpu": cpu_model(), "family": cpu_family(),
+                           "flags": cpu_flags(),
                            "env": {k: os.environ[k] for k in RECORDED_ENV if k in os.environ}}
     torch = sys.modules.get("torch")
     if torch is not None:

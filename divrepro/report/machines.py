@@ -34,7 +34,9 @@ def machine_of(run: Run) -> tuple[str, str]:
         return UNRECORDED, UNRECORDED
     flags = [f for f in num.get("flags", []) if f.startswith(("avx512", "amx"))]
     isa = num.get("isa")
-    detail = ", ".join([*([f"torch {isa}"] if isa else []), *flags])
+    family = num.get("family")  # recorded since 2026-12-21
+    detail = ", ".join([*([f"family/model {family}"] if family else []),
+                        *([f"torch {isa}"] if isa else []), *flags])
     return f"{num.get('cpu', '?')}" + (f" ({detail})" if detail else ""), num.get("mode", "?")
 
 

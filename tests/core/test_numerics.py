@@ -12,6 +12,8 @@ def test_a_run_records_the_cpu_torch_dispatches_to_and_the_libraries():
     assert rec["cpu"] and rec["isa"] == torch.backends.cpu.get_cpu_capability()
     assert rec["mkl"] and rec["onednn"] and rec["threads"] == torch.get_num_threads()
     assert rec["mode"] in numerics.MODES and isinstance(rec["flags"], list)
+    # "model" is its own field, not the start of "model name"
+    assert rec["family"] is None or rec["family"].replace("/", "").isdigit(), rec["family"]
 
 
 def test_portable_is_refused_once_torch_has_read_its_switches(monkeypatch):
