@@ -46,8 +46,9 @@ ROUND1_NETWORK: dict[str, Any] = {"obs_norm": False, "critic_l2": 0.0, "rollout_
 # The settings each method runs with, per network: what `divrepro tune mujoco` chose on
 # SparseReacher's tuning seeds 1000-1002 for round 1 (REPRODUCE.md, "Div-DDPG with its term
 # switched on"), and for the baselines network what round 2's tuning chose over SparseReacher
-# and SparseHalfCheetah (seeds 1000-1002; "MuJoCo, round 2: tuning results"; Div-DDPG (Dis)'s
-# is the most active of its settings, none of which was active). Keys are DDPGConfig's (and
+# and SparseHalfCheetah (seeds 1000-1002; "MuJoCo, round 2: tuning results"), Div-DDPG (Dis)'s
+# from round 2b's grid with delta on D's measured scale (round 2's had no active setting;
+# "MuJoCo, round 2b: tuning results"). Keys are DDPGConfig's (and
 # its DiversityConfig's) field names (core/knobs.py); config.json records the result.
 PRESETS: dict[str, dict[str, dict[str, Any]]] = {
     "round1": {
@@ -57,7 +58,7 @@ PRESETS: dict[str, dict[str, dict[str, Any]]] = {
         "ddpg-ou": {"ou_sigma": 0.5},
     },
     "baselines": {
-        "ddpg-div-dis": {"clip_c": 0.2, "delta": 0.1},
+        "ddpg-div-dis": {"clip_c": 0.2, "delta": 1.0},
         "ddpg-div-linear": {"alpha_init": 1.0, "clip_c": 0.2},
         "ddpg-param": {"param_delta": 0.1},
         "ddpg-ou": {"ou_sigma": 0.3},
