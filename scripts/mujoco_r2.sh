@@ -58,7 +58,9 @@ case "$STEP" in
     # session); the lanes take the cells in turn and export each as it finishes.
     resume_from results/mujoco-r2 runs/mujoco-r2
     cells=()
-    for t in HalfCheetah Humanoid Pusher Thrower Striker; do
+    # Humanoid last: its cells take about 2.5x a half-cheetah's (round 1's short runs), so
+    # they want a session to themselves from its start
+    for t in HalfCheetah Pusher Thrower Striker Humanoid; do
       for m in ddpg-ou ddpg-param ddpg-div-dis ddpg-div-linear; do cells+=("$t:$m"); done
     done
     # (checkpoints every 100K steps, not 10K: a seed's checkpoint grows to about 200 MB, and
