@@ -274,7 +274,7 @@ def mujoco_curves(runs: list[Run], out_dir: Path, points: int = 100, y: str = "r
     for ax, (task, budget, network) in zip(axes, panels):
         _median_iqr_panel(ax, groups[(task, budget, network)], DDPG_COLORS, points=points, y=y)
         net = "" if network == "round1" else f", {network} network"
-        ax.set_title(f"{task} ({budget:,} steps per seed{net})", fontsize=10)
+        ax.set_title(f"{task}\n({budget:,} steps per seed{net})", fontsize=9)
         ax.set_xlabel("env steps")
         ax.set_ylabel("last-10-episode " + ("return" if y == "return" else "share on its back"))
         ax.legend(fontsize=7)
