@@ -154,11 +154,7 @@ def mujoco_claims(runs: list[Run]) -> list[Claim]:
     a reward (the first rewarded episode's step / budget, 1 if none; baseline minus Div) and
     *keeping* it (last-ten success, Div minus baseline). The flags of activity.cell_flags
     (a saturated actor, alpha pinned at its cap) are shown beside."""
-    cells: dict[tuple[str, str, str], list[Run]] = {}
-    for r in runs:
-        task = r.spec["env"].get("task")
-        if r.section == "mujoco" and int(r.result.get("steps", 0)) == MUJOCO_SPARSE.get(task):
-            cells.setdefault((r.network, task, r.method), []).append(r)
+    cells = _mujoco_cells(runs, MUJOCO_SPARSE)
     out = []
     for network in sorted({k[0] for k in cells}):
         where = " (round 1's network)" if network == "round1" else ""
@@ -171,11 +167,8 @@ def mujoco_claims(runs: list[Run]) -> list[Claim]:
                 keep, find, tested, notes = [], [], [], []
                 for t in tasks:
                     div_runs, base_runs = cells[(network, t, div)], cells[(network, t, base)]
-                    share, active = cell_activity([r.active_share for r in div_runs])
-                    flags = cell_flags([saturated_share(r.progress, r.budget_steps)
-                                        for r in div_runs], [r.cap_share for r in div_runs])
-                    notes.append(f"{t} " + _activity_note(div_runs, share, active)
-                                 + "".join(f"; flagged: {f}" for f in flags))
+                    active, note = _div_cell_evidence(div_runs)
+                    notes.append(f"{t} {note}")
                     if active:
                         tested.append(t)
                         keep.append((_successes(div_runs), _successes(base_runs)))
@@ -202,12 +195,7 @@ def mujoco_dense_claims(runs: list[Run]) -> list[Claim]:
     return over its last ten episodes, Div minus baseline (bootstrap CI and permutation p of
     the one stratum; REPRODUCE.md, "MuJoCo, round 2", Evaluation). Not a test from an inactive
     Div cell; beside it the flags and the behaviour the paper describes on the task."""
-    cells: dict[tuple[str, str, str], list[Run]] = {}
-    for r in runs:
-        task = r.spec["env"].get("task")
-        if (r.section == "mujoco" and task in MUJOCO_DENSE_TASKS
-                and int(r.result.get("steps", 0)) == MUJOCO_DENSE_STEPS):
-            cells.setdefault((r.network, task, r.method), []).append(r)
+    cells = _mujoco_cells(runs, {t: MUJOCO_DENSE_STEPS for t in MUJOCO_DENSE_TASKS})
     out = []
     for network in sorted({k[0] for k in cells}):
         where = " (round 1's network)" if network == "round1" else ""
@@ -217,11 +205,8 @@ def mujoco_dense_claims(runs: list[Run]) -> list[Claim]:
                     if (network, task, div) not in cells or (network, task, base) not in cells:
                         continue
                     div_runs, base_runs = cells[(network, task, div)], cells[(network, task, base)]
-                    share, active = cell_activity([r.active_share for r in div_runs])
-                    flags = cell_flags([saturated_share(r.progress, r.budget_steps)
-                                        for r in div_runs], [r.cap_share for r in div_runs])
-                    evidence = ("active share " + _activity_note(div_runs, share, active)
-                                + "".join(f"; flagged: {f}" for f in flags)
+                    active, note = _div_cell_evidence(div_runs)
+                    evidence = ("active share " + note
                                 + _behaviour(task, div_label, div_runs, base_label, base_runs))
                     strata = [(_last_ten_returns(div_runs), _last_ten_returns(base_runs))]
                     out.append(pooled_claim(
@@ -232,6 +217,28 @@ def mujoco_dense_claims(runs: list[Run]) -> list[Claim]:
                         f"{task} {MUJOCO_DENSE_STEPS:,} steps per seed",
                         f"{min(len(div_runs), len(base_runs))} per cell", evidence))
     return out
+
+
+def _mujoco_cells(runs: list[Run], budgets: dict[str, int]
+                  ) -> dict[tuple[str, str, str], list[Run]]:
+    """(network, task, method) -> its MuJoCo runs, for the tasks in ``budgets`` and only the
+    runs at that task's budget (a short run is not a sample of the paper's)."""
+    cells: dict[tuple[str, str, str], list[Run]] = {}
+    for r in runs:
+        task = r.spec["env"].get("task")
+        if r.section == "mujoco" and int(r.result.get("steps", 0)) == budgets.get(task):
+            cells.setdefault((r.network, task, r.method), []).append(r)
+    return cells
+
+
+def _div_cell_evidence(div_runs: list[Run]) -> tuple[bool | None, str]:
+    """A Div cell's verdict on activity (activity.cell_activity) and its note: the active
+    share, alpha's cap share, and activity.cell_flags' flags."""
+    share, active = cell_activity([r.active_share for r in div_runs])
+    flags = cell_flags([saturated_share(r.progress, r.budget_steps) for r in div_runs],
+                       [r.cap_share for r in div_runs])
+    return active, (_activity_note(div_runs, share, active)
+                    + "".join(f"; flagged: {f}" for f in flags))
 
 
 def _last_ten_returns(runs: list[Run]) -> np.ndarray:

@@ -14,7 +14,7 @@ from divrepro.algos.ddpg_trainer import DDPGTrainer
 from divrepro.core.errors import UserError
 from divrepro.core.knobs import apply_point
 from divrepro.core.replay import replay_bytes
-from divrepro.paper import MUJOCO_SPARSE_STEPS
+from divrepro.paper import MUJOCO_DENSE_STEPS, MUJOCO_SPARSE_STEPS
 from divrepro.sections.base import Section, learning_starts_for
 
 # Thrower and Striker: gymnasium dropped them; ours are in divrepro/envs/arm_tasks.py.
@@ -90,7 +90,7 @@ class Mujoco(Section[MujocoOptions]):
     def steps(self, budget: str, cell: str) -> int:
         """``paper``: 1M steps for the dense tasks, 200K SparseHalfCheetah, 100K SparseReacher;
         ``smoke`` (1,000 steps, one Thrower/Striker episode ten times over) only shows it runs."""
-        return 1_000 if budget == "smoke" else PAPER_STEPS.get(cell, 1_000_000)
+        return 1_000 if budget == "smoke" else PAPER_STEPS.get(cell, MUJOCO_DENSE_STEPS)
 
     def check_cell(self, cell: str) -> None:
         if cell not in TASKS:
