@@ -222,18 +222,23 @@ def _median_iqr_panel(ax: plt.Axes, by_method: dict[str, list[Run]], colors: dic
                       x: str = "step", points: int = 100, y: str = "return") -> None:
     """Median and IQR over seeds of the running last-10-episode mean of ``y`` against ``x``."""
     for m in [m for m in colors if m in by_method]:
-        seeds = [r for r in by_method[m] if len(r.progress)]
-        if not seeds:
-            continue
-        scale = 4 if x == "frames" else 1
-        total = max(int(r.result.get("steps", r.progress["step"].max())) for r in seeds) * scale
-        grid = np.linspace(0, total, points)
-        logged = [r.progress[r.progress[y].notna()] for r in seeds]  # rows that logged y
-        curves = np.stack([curve_on_grid(p[x].to_numpy(), running_last_k_mean(
-            p[y].to_numpy(float)), grid) for p in logged if len(p)])
-        med, lo, hi = median_iqr(curves)
-        ax.plot(grid, med, color=colors[m], label=f"{METHOD_LABELS.get(m, m)} (n={len(seeds)})")
-        ax.fill_between(grid, lo, hi, color=colors[m], alpha=0.2)
+        # one curve per label (load.Run.label): Div-A2C's round 1 of Eq. 9 dashed beside round 2
+        by_label: dict[str, list[Run]] = {}
+        for r in by_method[m]:
+            if len(r.progress):
+                by_label.setdefault(r.label, []).append(r)
+        for k, (label, seeds) in enumerate(sorted(by_label.items())):
+            scale = 4 if x == "frames" else 1
+            total = max(int(r.result.get("steps", r.progress["step"].max()))
+                        for r in seeds) * scale
+            grid = np.linspace(0, total, points)
+            logged = [r.progress[r.progress[y].notna()] for r in seeds]  # rows that logged y
+            curves = np.stack([curve_on_grid(p[x].to_numpy(), running_last_k_mean(
+                p[y].to_numpy(float)), grid) for p in logged if len(p)])
+            med, lo, hi = median_iqr(curves)
+            ax.plot(grid, med, color=colors[m], linestyle="--" if k else "-",
+                    label=f"{label} (n={len(seeds)})")
+            ax.fill_between(grid, lo, hi, color=colors[m], alpha=0.1 if k else 0.2)
 
 
 def panel_grid(n: int, panel_size: tuple[float, float], max_cols: int = 4

@@ -14,6 +14,10 @@ import pandas as pd
 
 from divrepro.core.errors import UserError
 from divrepro.core.progress import PROGRESS_COLUMNS
+from divrepro.paper import METHOD_LABELS
+
+# how a Div-A2C run of round 1's Eq. 9 reading is named wherever it is shown
+ROUND1_PRIORS = " (round 1's P and tie rule)"
 
 
 @dataclass
@@ -53,6 +57,23 @@ class Run:
         """A MuJoCo run's DDPG network: ``baselines``, or ``round1`` for a run that records
         none (every run before 2026-12-18)."""
         return str(self.spec.get("network", "round1"))
+
+    @property
+    def prior_round(self) -> int:
+        """Which reading of Eq. 9 a Div-A2C run trained under: 2 for round 2's P(pi') and tie
+        rule (its config records ``prior_tie``), 1 for a run before (REPRODUCE.md, "Freeway,
+        round 2")."""
+        return 2 if "prior_tie" in self.spec.get("agent", {}) else 1
+
+    @property
+    def label(self) -> str:
+        """The method's name in tables and figures. A Div-A2C run of round 1's P(pi') and tie
+        rule says so, and so never shares a row, an aggregate or a curve with round 2's; A2C's
+        path did not change between the rounds, so its runs serve both."""
+        label = METHOD_LABELS.get(self.method, self.method)
+        if self.method.startswith("div-a2c") and self.prior_round == 1:
+            label += ROUND1_PRIORS
+        return label
 
     @property
     def budget_steps(self) -> int:

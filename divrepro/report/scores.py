@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 
 from divrepro.activity import CELL_ACTIVE_MIN, cell_activity, saturated_share
-from divrepro.paper import ATARI_REFERENCE, METHOD_LABELS
+from divrepro.paper import ATARI_REFERENCE
 from divrepro.report.load import Run
 from divrepro.stats import LAST_EPISODES, running_last_k_mean
 
@@ -23,7 +23,8 @@ def final_scores(runs: list[Run], section: str) -> pd.DataFrame:
         if run.section != section:
             continue
         sparse = _sparse(str(run.spec["env"][key]))
-        rows.append({key: run.spec["env"][key], "method": run.method, "seed": run.seed,
+        rows.append({key: run.spec["env"][key], "method": run.method, "label": run.label,
+                     "seed": run.seed,
                      "steps": int(run.result.get("steps", 0)),
                      "episodes": int(run.result.get("episodes", 0)),
                      "last10": run.result.get("last10_return"),
@@ -47,7 +48,8 @@ def final_scores(runs: list[Run], section: str) -> pd.DataFrame:
         return pd.DataFrame()
     df = pd.DataFrame(rows)
     # one row per budget too: a short run and a paper-budget run of a cell are not one sample
-    out = df.groupby([key, "network", "method", "steps"], sort=True).agg(
+    # and one per label: Div-A2C's rounds of Eq. 9 (load.Run.label) are not one sample either
+    out = df.groupby([key, "network", "method", "label", "steps"], sort=True).agg(
         seeds=("seed", "count"), episodes=("episodes", "sum"),
         mean=("last10", "mean"), sd=("last10", "std"), median=("last10", "median"),
         success=("success", "mean"), during=("during", "mean"),
@@ -58,7 +60,6 @@ def final_scores(runs: list[Run], section: str) -> pd.DataFrame:
         saturated=("saturated", _median_known), cap=("cap", _median_known),
         length=("length", _median_known), height=("height", _median_known),
         lean=("lean", _median_known)).reset_index()
-    out["label"] = out["method"].map(lambda m: METHOD_LABELS.get(m, m))
     if section != "mujoco":  # the torso, the network and the actor's bound are MuJoCo's
         out = out.drop(columns=["on_back", "on_back_logged", "network", "saturated", "cap",
                                 "length", "height", "lean"])
@@ -183,22 +184,22 @@ def atari_aggregate(runs: list[Run], reps: int = 2000, seed: int = 0) -> pd.Data
     is aggregated over the games that method has runs on at that budget (the ``games`` column
     says how many), its seed count cut to its smallest over those games (rliable wants a full
     runs x games matrix)."""
-    scores: dict[tuple[str, int], dict[str, list[float]]] = {}
+    scores: dict[tuple[str, str, int], dict[str, list[float]]] = {}
     for run in runs:
         game = run.spec.get("env", {}).get("game")
         last10 = run.result.get("last10_return")
         if run.section != "atari" or game not in ATARI_REFERENCE or last10 is None:
             continue
-        key = (run.method, int(run.result.get("steps", 0)))
+        key = (run.method, run.label, int(run.result.get("steps", 0)))
         scores.setdefault(key, {}).setdefault(game, []).append(
             human_normalised(float(last10), game))
     rows = []
-    for (method, steps), by_game in sorted(scores.items()):
+    for (method, label, steps), by_game in sorted(scores.items()):
         games = sorted(by_game)
         n = min(len(v) for v in by_game.values())
         matrix = np.array([[by_game[g][k] for g in games] for k in range(n)])  # (runs, games)
         point, interval = _iqm_with_ci(matrix, reps, seed)
-        rows.append({"method": method, "label": METHOD_LABELS.get(method, method),
+        rows.append({"method": method, "label": label,
                      "games": len(games), "seeds": n, "iqm": point, "ci_low": interval[0],
                      "ci_high": interval[1], "steps": steps})
     return pd.DataFrame(rows)

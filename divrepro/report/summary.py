@@ -320,9 +320,9 @@ def atari_claims(runs: list[Run]) -> list[Claim]:
         div_runs, base_runs = cells[(div, b)], cells[("a2c", b)]
         # Div-A2C's rounds never share a cell (Eq. 9's P and tie rule changed between them;
         # A2C's path did not): the latest round's runs decide
-        newest = max(a2c_round(r) for r in div_runs)
-        div_runs = [r for r in div_runs if a2c_round(r) == newest]
-        label_r = label + (" (round 1's P and tie rule)" if newest == 1 else "")
+        newest = max(r.prior_round for r in div_runs)
+        div_runs = [r for r in div_runs if r.prior_round == newest]
+        label_r = div_runs[0].label
         share, active = cell_activity([r.active_share for r in div_runs])
         # the agent step of each seed's first point, in thousands (NaN: never scored)
         firsts = {m: np.array([first_reward_step(r) for r in rs]) / 1_000
@@ -362,12 +362,6 @@ def atari_claims(runs: list[Run]) -> list[Claim]:
             f"{label}: " + ("" if share is None else "active share ")
             + _activity_note(div_runs, share, active) + f"; per seed: {note}"))
     return out
-
-
-def a2c_round(run: Run) -> int:
-    """2 for a Div-A2C run of round 2's P(pi') and tie rule (its config records
-    ``prior_tie``), 1 for one before (REPRODUCE.md, "Freeway, round 2")."""
-    return 2 if "prior_tie" in run.spec.get("agent", {}) else 1
 
 
 def scoring_share(run: Run, budget: int) -> float:

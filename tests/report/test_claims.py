@@ -255,7 +255,7 @@ def _freeway_run(method: str, seed: int, returns: list[float],
     if grad_share is not None:
         progress["updates"], progress["grad_share"] = 100, grad_share
         progress["alpha_floor_share"], progress["alpha_cap_share"] = 0.0, 0.5
-    # round 2's runs record Eq. 9's tie rule (a2c_round); A2C's record it too
+    # round 2's runs record Eq. 9's tie rule (load.Run.prior_round); A2C's record it too
     spec = {"section": "atari", "env": {"game": "Freeway"}, "method": method, "seed": seed,
             "agent": {"prior_tie": "worst"}}
     return Run(Path("."), spec, progress, {"steps": 1_000_000, "last10_return": 0.0})
@@ -389,6 +389,44 @@ def test_freeway_rounds_never_share_a_div_cell():
     (first_old, _) = [c for c in atari_claims(old + base) if "(Pro)" in c.claim]
     assert "(round 1's P and tie rule)" in first_old.claim
 
+
+
+def test_freeway_rounds_never_share_a_scores_row_an_aggregate_or_a_curve(tmp_path,
+                                                                        monkeypatch):
+    """Two round-1 and one round-2 Div-A2C (Pro) runs and two A2C runs at one budget: the
+    scores table and the rliable aggregate give each round of Eq. 9 its own row (A2C's runs are
+    one row: its path did not change), and the A2C-family figure draws a curve per round."""
+    from divrepro.report import figures
+    from divrepro.report.scores import atari_aggregate, final_scores
+
+    old = [_freeway_run("div-a2c-pro", s, [0.0] * 10) for s in range(2)]
+    for r in old:
+        r.spec["agent"] = {}  # round 1: no tie rule recorded
+    runs = [*old, _freeway_run("div-a2c-pro", 0, [8.0] * 10),
+            _freeway_run("a2c", 0, [0.0] * 10), _freeway_run("a2c", 1, [0.0] * 10)]
+    for r in runs:
+        r.result["last10_return"] = float(r.progress["return"].tail(10).mean())
+    rows = final_scores(runs, "atari").set_index("label")
+    assert rows["seeds"].to_dict() == {"Vanilla-A2C": 2, "Div-A2C (Pro)": 1,
+                                       "Div-A2C (Pro) (round 1's P and tie rule)": 2}
+    assert rows.loc["Div-A2C (Pro)", "mean"] == 8.0
+    agg = atari_aggregate(runs, reps=50).set_index("label")
+    assert agg["seeds"].to_dict() == rows["seeds"].to_dict()
+    for r in runs:
+        r.spec["family"] = "a2c"
+        r.progress["frames"] = 4 * r.progress["step"]
+    drawn = []
+    real = figures.plt.Axes.plot
+
+    def spy(ax, *args, **kwargs):  # records each curve's legend label
+        drawn.append(kwargs.get("label"))
+        return real(ax, *args, **kwargs)
+
+    monkeypatch.setattr(figures.plt.Axes, "plot", spy)
+    figures.atari_curves(runs, tmp_path)
+    assert sorted(drawn) == ["Div-A2C (Pro) (n=1)",
+                             "Div-A2C (Pro) (round 1's P and tie rule) (n=2)",
+                             "Vanilla-A2C (n=2)"]
 
 def _dense(task: str, method: str, last10s: list[float], grad_share: float | None = None,
            steps: int = 1_000_000, **columns: float) -> list[Run]:

@@ -5,6 +5,8 @@ runs directories of REPRODUCE.md's regeneration command."""
 import re
 from pathlib import Path
 
+import pandas as pd
+
 from divrepro.report.build import build_report
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -30,6 +32,10 @@ def test_report_over_the_committed_results_rebuilds_the_committed_tables(tmp_pat
     for name in tables:
         ours = (tmp_path / "tables" / name).read_text()
         assert ours == (ROOT / "tables" / name).read_text(), name
-    verdicts = (ROOT / "tables" / "summary.csv").read_text()
-    for kind in ("supported", "contradicted", "inconclusive", "not a test", "undecided"):
-        assert kind in verdicts, kind  # every verdict kind is covered
+    verdicts = pd.read_csv(ROOT / "tables" / "summary.csv")["verdict"]
+    kinds = ("supported", "contradicted", "inconclusive", "not a test", "undecided")
+    assert all(v.startswith(kinds) for v in verdicts)  # no verdict outside the rule's kinds
+    # the kinds these results reach (since Freeway's round 2 replaced round 1's inactive Pro
+    # cell, no committed claim is "not a test"; tests/report/test_claims.py renders that one)
+    for kind in ("supported", "contradicted", "inconclusive", "undecided"):
+        assert verdicts.str.startswith(kind).any(), kind
