@@ -11,15 +11,13 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 source scripts/python.sh
+source scripts/lanes.sh
 STEP=${STEP:-tune}
 # a run exported by an earlier session (results/ is committed, runs/ is not) is finished:
 # copied back, it is skipped, so a step split across sessions resumes where the last one ended
 mujoco() { divrepro mujoco --runs-dir runs/mujoco-r2 "$@"; }
-# the lanes export as their pieces finish, one at a time (flock)
-ex() { mkdir -p runs/mujoco-r2
-       flock runs/mujoco-r2/.export.lock divrepro export --runs-dir runs/mujoco-r2 \
-         --out results/mujoco-r2; }
-resume_from() { if [ -d "$1" ]; then mkdir -p "$2" && cp -rn "$1/." "$2/"; fi; }
+# the lanes export as their pieces finish, one at a time (scripts/lanes.sh)
+ex() { export_runs runs/mujoco-r2 results/mujoco-r2; }
 case "$STEP" in
   tune)
     resume_from results/tune-mujoco-r2 runs/tune-mujoco-r2
@@ -31,7 +29,7 @@ case "$STEP" in
         --grid param_delta=0.05,0.1,0.2,0.3,0.5,1.0
       divrepro tune mujoco "${T[@]}" --method ddpg-div-linear \
         --grid clip_c=0.01,0.05,0.2 --grid alpha_init=0.1,1 ) & lane2=$!
-    wait "$lane1"; wait "$lane2"
+    wait_all "$lane1" "$lane2"
     divrepro tune choose --runs-dir runs/tune-mujoco-r2 --section mujoco
     divrepro export --runs-dir runs/tune-mujoco-r2 --out results/tune-mujoco-r2 ;;
   tune-dis)
@@ -51,7 +49,7 @@ case "$STEP" in
       cell SparseReacher ddpg-param; cell SparseReacher ddpg-div-linear ) & lane1=$!
     ( cell SparseHalfCheetah ddpg-param; cell SparseHalfCheetah ddpg-div-linear
       cell SparseReacher ddpg-ou; cell SparseReacher ddpg-div-dis ) & lane2=$!
-    wait "$lane1"; wait "$lane2" ;;
+    wait_all "$lane1" "$lane2" ;;
   dense)
     # Each (task, method) trains seeds 0-4 as one ensemble, about an hour on one core for
     # HalfCheetah (a run's replay is too big to commit, so a cell must finish within a
@@ -70,7 +68,9 @@ case "$STEP" in
                mujoco --task "${cells[k]%%:*}" --method "${cells[k]#*:}" --seeds 5 \
                  --checkpoint-every 100000; ex; done; }
     # LANES="0" (or "1") runs one lane's cells only, beside other work on the other core
+    read -ra lanes <<< "${LANES:-0 1}"
+    check_lanes "${lanes[@]}"
     pids=()
-    for l in ${LANES:-0 1}; do ( lane "$l" ) & pids+=($!); done
-    for p in "${pids[@]}"; do wait "$p"; done ;;
+    for l in "${lanes[@]}"; do ( lane "$l" ) & pids+=($!); done
+    wait_all "${pids[@]}" ;;
 esac

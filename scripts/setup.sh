@@ -3,9 +3,10 @@
 # into the project's .venv, made on first use (scripts/python.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-# one install at a time: two scripts started together (a MuJoCo lane beside a Freeway lane)
-# would otherwise race pip over the same venv, and the loser fails halfway
-exec 9>"${TMPDIR:-/tmp}/divrepro-setup-$(id -u).lock"
+# one install into this checkout at a time: two scripts started together (a MuJoCo lane
+# beside a Freeway lane) would otherwise race pip over the same venv, and the loser fails
+# halfway (the lock file is the checkout's, so other checkouts do not wait)
+exec 9>.setup.lock
 if command -v flock >/dev/null 2>&1; then flock 9; fi
 source scripts/python.sh
 "$PY" -m pip install -q --upgrade pip >/dev/null 2>&1 || true

@@ -12,13 +12,14 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 source scripts/python.sh
+source scripts/lanes.sh
 CONVENTION=${CONVENTION:-bootstrap}
 STEP=${STEP:-tune}
 SIZES=${SIZES:-50 100 200}
 TUNE=runs/tune-r2-$CONVENTION
 # a run exported by an earlier session (results/ is committed, runs/ is not) is finished:
 # copied back, it is skipped, so a step split across sessions resumes where the last one ended
-resume_from() { if [ -d "$1" ]; then mkdir -p "$2" && cp -rn "$1/." "$2/"; fi; }
+# (scripts/lanes.sh's resume_from)
 if [ "$STEP" = tune ]; then
   resume_from "results/tune-r2-$CONVENTION" "$TUNE"
   R=(--reward sparse --timeouts "$CONVENTION" --runs-dir "$TUNE")
@@ -33,8 +34,7 @@ if [ "$STEP" = tune ]; then
       --setting rule=fixed,alpha_init=0.1,clip_c=0.01 \
       --setting rule=linear,alpha_init=0.1,decay_fraction=0.5,clip_c=0.01 \
       --setting rule=distance,alpha_init=1,delta=1e-3,clip_c=0.01 ) & lane2=$!
-  wait "$lane1"
-  wait "$lane2"
+  wait_all "$lane1" "$lane2"
   if [ "$SIZES" = "50 100 200" ]; then divrepro tune choose --runs-dir "$TUNE"; fi
   divrepro export --runs-dir "$TUNE" --out "results/tune-r2-$CONVENTION"
 else

@@ -16,7 +16,7 @@ from matplotlib.patches import Rectangle  # noqa: E402
 
 from divrepro.envs.gridworld import deceptive_bounds  # noqa: E402
 from divrepro.paper import METHOD_LABELS  # noqa: E402
-from divrepro.report.load import Run, condition_label  # noqa: E402
+from divrepro.report.load import ROUND1_PRIORS, Run, condition_label  # noqa: E402
 from divrepro.stats import curve_on_grid, median_iqr, running_last_k_mean  # noqa: E402
 
 COLORS = {"dqn": "tab:blue", "noisy-dqn": "tab:orange", "div-dqn": "tab:green",
@@ -222,12 +222,13 @@ def _median_iqr_panel(ax: plt.Axes, by_method: dict[str, list[Run]], colors: dic
                       x: str = "step", points: int = 100, y: str = "return") -> None:
     """Median and IQR over seeds of the running last-10-episode mean of ``y`` against ``x``."""
     for m in [m for m in colors if m in by_method]:
-        # one curve per label (load.Run.label): Div-A2C's round 1 of Eq. 9 dashed beside round 2
+        # one curve per label (load.Run.label): Div-A2C's round 1 of Eq. 9 dashed
         by_label: dict[str, list[Run]] = {}
         for r in by_method[m]:
             if len(r.progress):
                 by_label.setdefault(r.label, []).append(r)
-        for k, (label, seeds) in enumerate(sorted(by_label.items())):
+        for label, seeds in sorted(by_label.items()):
+            old = label.endswith(ROUND1_PRIORS)
             scale = 4 if x == "frames" else 1
             total = max(int(r.result.get("steps", r.progress["step"].max()))
                         for r in seeds) * scale
@@ -236,9 +237,9 @@ def _median_iqr_panel(ax: plt.Axes, by_method: dict[str, list[Run]], colors: dic
             curves = np.stack([curve_on_grid(p[x].to_numpy(), running_last_k_mean(
                 p[y].to_numpy(float)), grid) for p in logged if len(p)])
             med, lo, hi = median_iqr(curves)
-            ax.plot(grid, med, color=colors[m], linestyle="--" if k else "-",
+            ax.plot(grid, med, color=colors[m], linestyle="--" if old else "-",
                     label=f"{label} (n={len(seeds)})")
-            ax.fill_between(grid, lo, hi, color=colors[m], alpha=0.1 if k else 0.2)
+            ax.fill_between(grid, lo, hi, color=colors[m], alpha=0.1 if old else 0.2)
 
 
 def panel_grid(n: int, panel_size: tuple[float, float], max_cols: int = 4

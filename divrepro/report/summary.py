@@ -16,7 +16,6 @@ from divrepro.activity import (
 )
 from divrepro.paper import (
     ATARI_PAPER_STEPS,
-    METHOD_LABELS,
     MUJOCO_DENSE_STEPS,
     MUJOCO_DENSE_TASKS,
     MUJOCO_SPARSE_STEPS,
@@ -298,7 +297,7 @@ def _successes(runs: list[Run]) -> np.ndarray:
 # the paper's Freeway claim (Sec. 4.3): "our agents are able to quickly discover the only
 # reward at the other side of the road, while the other methods remain at the starting position"
 FREEWAY = "Freeway"
-DIV_A2C = {"div-a2c-pro": "Div-A2C (Pro)", "div-a2c-rea": "Div-A2C (Rea)"}
+DIV_A2C = ("div-a2c-pro", "div-a2c-rea")
 
 
 def atari_claims(runs: list[Run]) -> list[Claim]:
@@ -312,24 +311,25 @@ def atari_claims(runs: list[Run]) -> list[Claim]:
         if r.section == "atari" and r.spec["env"].get("game") == FREEWAY and steps > 0:
             cells.setdefault((r.method, steps), []).append(r)
     out = []
-    for div, label in DIV_A2C.items():
-        budgets = [b for (m, b) in cells if m == div and ("a2c", b) in cells]
-        if not budgets:
+    for div in DIV_A2C:
+        mine = {b: rs for (m, b), rs in cells.items() if m == div and ("a2c", b) in cells}
+        if not mine:
             continue
-        b = max(budgets)
-        div_runs, base_runs = cells[(div, b)], cells[("a2c", b)]
         # Div-A2C's rounds never share a cell (Eq. 9's P and tie rule changed between them;
-        # A2C's path did not): the latest round's runs decide
-        newest = max(r.prior_round for r in div_runs)
-        div_runs = [r for r in div_runs if r.prior_round == newest]
-        label_r = div_runs[0].label
+        # A2C's path did not): the latest round's runs decide, at the largest budget they ran
+        newest = max(r.prior_round for rs in mine.values() for r in rs)
+        mine = {b: [r for r in rs if r.prior_round == newest] for b, rs in mine.items()}
+        b = max(b for b, rs in mine.items() if rs)
+        div_runs, base_runs = mine[b], cells[("a2c", b)]
+        label = div_runs[0].label  # one name for the cell throughout (load.Run.label)
+        names = {"a2c": base_runs[0].label, div: label}
         share, active = cell_activity([r.active_share for r in div_runs])
         # the agent step of each seed's first point, in thousands (NaN: never scored)
         firsts = {m: np.array([first_reward_step(r) for r in rs]) / 1_000
                   for m, rs in (("a2c", base_runs), (div, div_runs))}
         per_seed = "; ".join(
-            f"{METHOD_LABELS[m]} " + ", ".join("none" if np.isnan(v) else f"{v:,.0f}K"
-                                               for v in firsts[m])
+            f"{names[m]} " + ", ".join("none" if np.isnan(v) else f"{v:,.0f}K"
+                                       for v in firsts[m])
             for m in ("a2c", div))
         # a seed that never scored enters at the budget: the statistic is the difference in
         # mean first-point step capped at the budget (not a censoring-aware estimate)
@@ -342,7 +342,7 @@ def atari_claims(runs: list[Run]) -> list[Claim]:
         seeds = (f"{len(div_runs)} per method" if len(div_runs) == len(base_runs)
                  else f"{len(base_runs)} A2C, {len(div_runs)} {label}")
         out.append(pooled_claim(
-            "atari", f"{label_r} discovers Freeway's reward faster than A2C", strata,
+            "atari", f"{label} discovers Freeway's reward faster than A2C", strata,
             f"first-point step (thousands), A2C minus {label}", 0,
             "the diversity term was inactive or not logged", budget, seeds, evidence))
         # the secondary statistic (round 2's protocol): how much of the exploration phase's
@@ -350,12 +350,12 @@ def atari_claims(runs: list[Run]) -> list[Claim]:
         # a seed with no episode ending in the phase has no share: left out, and said so
         shares = {m: np.array([scoring_share(r, b) for r in rs])
                   for m, rs in (("a2c", base_runs), (div, div_runs))}
-        note = "; ".join(f"{METHOD_LABELS[m]} " + ", ".join(
+        note = "; ".join(f"{names[m]} " + ", ".join(
             "no episode" if np.isnan(v) else f"{v:.2f}" for v in shares[m])
             for m in ("a2c", div))
         shares = {m: v[~np.isnan(v)] for m, v in shares.items()}
         out.append(pooled_claim(
-            "atari", f"{label_r} scores in more of its exploration-phase episodes than A2C",
+            "atari", f"{label} scores in more of its exploration-phase episodes than A2C",
             [(shares[div], shares["a2c"])] if active else [],
             f"share of episodes scoring in the first {PHASE:.0%} of the budget, {label} minus "
             "A2C", 2, "the diversity term was inactive or not logged", budget, seeds,

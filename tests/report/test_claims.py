@@ -388,6 +388,17 @@ def test_freeway_rounds_never_share_a_div_cell():
     assert "none" not in first.evidence.split("Div-A2C (Pro) ")[-1]  # round 1's seeds left out
     (first_old, _) = [c for c in atari_claims(old + base) if "(Pro)" in c.claim]
     assert "(round 1's P and tie rule)" in first_old.claim
+    # one name for the cell in the claim, the statistic and the evidence
+    assert "A2C minus Div-A2C (Pro) (round 1's P and tie rule)" in first_old.statistic
+    assert "; Div-A2C (Pro) (round 1's P and tie rule) none, none" in first_old.evidence
+    # round 2 at a shorter budget than round 1's still decides: the round first, then the budget
+    short = [_freeway_run("div-a2c-pro", s, [1.0] * 10, 0.5) for s in range(5)]
+    short_base = [_freeway_run("a2c", s, [0.0] * 10) for s in range(5)]
+    for r in short + short_base:
+        r.result["steps"] = 500_000
+    (first_short, _) = [c for c in atari_claims(old + base + short + short_base)
+                        if "(Pro)" in c.claim]
+    assert "round 1" not in first_short.claim and first_short.budget.startswith("500,000")
 
 
 
@@ -418,15 +429,16 @@ def test_freeway_rounds_never_share_a_scores_row_an_aggregate_or_a_curve(tmp_pat
     drawn = []
     real = figures.plt.Axes.plot
 
-    def spy(ax, *args, **kwargs):  # records each curve's legend label
-        drawn.append(kwargs.get("label"))
+    def spy(ax, *args, **kwargs):  # records each curve's legend label and line style
+        drawn.append((kwargs.get("label"), kwargs.get("linestyle")))
         return real(ax, *args, **kwargs)
 
     monkeypatch.setattr(figures.plt.Axes, "plot", spy)
     figures.atari_curves(runs, tmp_path)
-    assert sorted(drawn) == ["Div-A2C (Pro) (n=1)",
-                             "Div-A2C (Pro) (round 1's P and tie rule) (n=2)",
-                             "Vanilla-A2C (n=2)"]
+    # round 1 dashed, wherever its label sorts
+    assert sorted(drawn) == [("Div-A2C (Pro) (n=1)", "-"),
+                             ("Div-A2C (Pro) (round 1's P and tie rule) (n=2)", "--"),
+                             ("Vanilla-A2C (n=2)", "-")]
 
 def _dense(task: str, method: str, last10s: list[float], grad_share: float | None = None,
            steps: int = 1_000_000, **columns: float) -> list[Run]:

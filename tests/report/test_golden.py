@@ -1,6 +1,6 @@
 """The golden report: `divrepro report` over the committed results/ rebuilds the committed
-tables/ exactly (every verdict kind, gzipped progress logs, all three sections), with the
-runs directories of REPRODUCE.md's regeneration command."""
+tables/ exactly (the verdict kinds these results reach, gzipped progress logs, all three
+sections), with the runs directories of REPRODUCE.md's regeneration command."""
 
 import re
 from pathlib import Path
