@@ -29,9 +29,5 @@ lane() { local i
 if [ "${ONE_LANE:-0}" = 1 ]; then
   lane 0 1
 else
-  read -ra lanes <<< "${LANES:-0 1}"
-  check_lanes "${lanes[@]}"
-  pids=()
-  for l in "${lanes[@]}"; do ( lane "$l" 2 ) & pids+=($!); done
-  wait_all "${pids[@]}"
+  run_lanes lane 2
 fi

@@ -17,14 +17,11 @@ resume_from() {
 # export_runs RUNS OUT: `divrepro export`, one at a time where flock exists (the lanes finish
 # at different times); a failed export is reported and does not end the lane that trained
 export_runs() {
+  local lock=()
+  if command -v flock >/dev/null 2>&1; then lock=(flock "$1/.export.lock"); fi
   mkdir -p "$1"
-  if command -v flock >/dev/null 2>&1; then
-    flock "$1/.export.lock" divrepro export --runs-dir "$1" --out "$2" ||
-      echo "divrepro: exporting $1 to $2 failed; rerun the script to export" >&2
-  else
-    divrepro export --runs-dir "$1" --out "$2" ||
-      echo "divrepro: exporting $1 to $2 failed; rerun the script to export" >&2
-  fi
+  "${lock[@]}" divrepro export --runs-dir "$1" --out "$2" ||
+    echo "divrepro: exporting $1 to $2 failed; rerun the script to export" >&2
 }
 
 # wait_all PID...: waits for every lane, then fails if any lane failed (a plain `wait "$p"`
@@ -46,4 +43,15 @@ check_lanes() {
   for l in "$@"; do
     case "$l" in 0|1) ;; *) echo "divrepro: LANES takes 0 and/or 1, not \"$l\"" >&2; exit 2;; esac
   done
+}
+
+# run_lanes FN ARG...: runs `FN LANE ARG...` in the background for each lane LANES names (by
+# default "0 1", one process per core; check_lanes), then waits for all of them (wait_all)
+run_lanes() {
+  local fn=$1 l lanes pids=()
+  shift
+  read -ra lanes <<< "${LANES:-0 1}"
+  check_lanes "${lanes[@]}"
+  for l in "${lanes[@]}"; do ( "$fn" "$l" "$@" ) & pids+=($!); done
+  wait_all "${pids[@]}"
 }

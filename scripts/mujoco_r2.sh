@@ -68,9 +68,5 @@ case "$STEP" in
                mujoco --task "${cells[k]%%:*}" --method "${cells[k]#*:}" --seeds 5 \
                  --checkpoint-every 100000; ex; done; }
     # LANES="0" (or "1") runs one lane's cells only, beside other work on the other core
-    read -ra lanes <<< "${LANES:-0 1}"
-    check_lanes "${lanes[@]}"
-    pids=()
-    for l in "${lanes[@]}"; do ( lane "$l" ) & pids+=($!); done
-    wait_all "${pids[@]}" ;;
+    run_lanes lane ;;
 esac

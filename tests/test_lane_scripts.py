@@ -51,3 +51,12 @@ def test_a_failed_export_is_reported_and_the_lane_goes_on(tmp_path):
     r = _bash("PATH=/usr/bin:/bin; export_runs runs out; echo next", tmp_path)
     assert r.returncode == 0 and r.stdout.strip() == "next"
     assert "exporting runs to out failed" in r.stderr
+
+
+def test_run_lanes_runs_each_lane_asked_for_with_its_arguments(tmp_path):
+    fn = "f() { touch \"lane-$1-$2\"; }; "
+    assert _bash(fn + "run_lanes f x", tmp_path).returncode == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["lane-0-x", "lane-1-x"]
+    r = _bash(fn + "LANES=1 run_lanes f y; ls lane-*-y", tmp_path)
+    assert r.stdout.split() == ["lane-1-y"]
+    assert _bash(fn + "LANES=2 run_lanes f z", tmp_path).returncode == 2

@@ -16,7 +16,7 @@ from matplotlib.patches import Rectangle  # noqa: E402
 
 from divrepro.envs.gridworld import deceptive_bounds  # noqa: E402
 from divrepro.paper import METHOD_LABELS  # noqa: E402
-from divrepro.report.load import ROUND1_PRIORS, Run, condition_label  # noqa: E402
+from divrepro.report.load import Run, condition_label  # noqa: E402
 from divrepro.stats import curve_on_grid, median_iqr, running_last_k_mean  # noqa: E402
 
 COLORS = {"dqn": "tab:blue", "noisy-dqn": "tab:orange", "div-dqn": "tab:green",
@@ -221,6 +221,7 @@ ATARI_COLORS = {"dqn": "tab:blue", "noisy-dqn": "tab:orange", "curiosity-dqn": "
 def _median_iqr_panel(ax: plt.Axes, by_method: dict[str, list[Run]], colors: dict[str, str],
                       x: str = "step", points: int = 100, y: str = "return") -> None:
     """Median and IQR over seeds of the running last-10-episode mean of ``y`` against ``x``."""
+    scale = 4 if x == "frames" else 1
     for m in [m for m in colors if m in by_method]:
         # one curve per label (load.Run.label): Div-A2C's round 1 of Eq. 9 dashed
         by_label: dict[str, list[Run]] = {}
@@ -228,8 +229,7 @@ def _median_iqr_panel(ax: plt.Axes, by_method: dict[str, list[Run]], colors: dic
             if len(r.progress):
                 by_label.setdefault(r.label, []).append(r)
         for label, seeds in sorted(by_label.items()):
-            old = label.endswith(ROUND1_PRIORS)
-            scale = 4 if x == "frames" else 1
+            old = seeds[0].round1_priors  # one label, one round
             total = max(int(r.result.get("steps", r.progress["step"].max()))
                         for r in seeds) * scale
             grid = np.linspace(0, total, points)

@@ -66,14 +66,17 @@ class Run:
         return 2 if "prior_tie" in self.spec.get("agent", {}) else 1
 
     @property
+    def round1_priors(self) -> bool:
+        """A Div-A2C run of round 1's P(pi') and tie rule (A2C's runs serve both rounds)."""
+        return self.method.startswith("div-a2c") and self.prior_round == 1
+
+    @property
     def label(self) -> str:
         """The method's name in tables and figures. A Div-A2C run of round 1's P(pi') and tie
         rule says so, and so never shares a row, an aggregate or a curve with round 2's; A2C's
         path did not change between the rounds, so its runs serve both."""
         label = METHOD_LABELS.get(self.method, self.method)
-        if self.method.startswith("div-a2c") and self.prior_round == 1:
-            label += ROUND1_PRIORS
-        return label
+        return label + ROUND1_PRIORS if self.round1_priors else label
 
     @property
     def budget_steps(self) -> int:

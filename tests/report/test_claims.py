@@ -401,7 +401,6 @@ def test_freeway_rounds_never_share_a_div_cell():
     assert "round 1" not in first_short.claim and first_short.budget.startswith("500,000")
 
 
-
 def test_freeway_rounds_never_share_a_scores_row_an_aggregate_or_a_curve(tmp_path,
                                                                         monkeypatch):
     """Two round-1 and one round-2 Div-A2C (Pro) runs and two A2C runs at one budget: the
@@ -439,6 +438,7 @@ def test_freeway_rounds_never_share_a_scores_row_an_aggregate_or_a_curve(tmp_pat
     assert sorted(drawn) == [("Div-A2C (Pro) (n=1)", "-"),
                              ("Div-A2C (Pro) (round 1's P and tie rule) (n=2)", "--"),
                              ("Vanilla-A2C (n=2)", "-")]
+
 
 def _dense(task: str, method: str, last10s: list[float], grad_share: float | None = None,
            steps: int = 1_000_000, **columns: float) -> list[Run]:
