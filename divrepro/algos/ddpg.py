@@ -34,6 +34,7 @@ from divrepro.core.optim import LeanAdam
 from divrepro.diversity import action_mse
 
 METHODS = ("ddpg-ou", "ddpg-param", "ddpg-div-linear", "ddpg-div-dis")
+ACTION_SPACES = ("unit", "env")  # DDPGConfig.actions
 
 
 @dataclass(frozen=True)
@@ -65,6 +66,13 @@ class DDPGConfig(MethodConfig):
     critic_l2: float = 1e-2  # on the critic's hidden weights, as Baselines' critic_l2_reg
     rollout_steps: int = 100  # env steps of a cycle (nb_rollout_steps) ...
     train_steps: int = 50  # ... then this many updates (nb_train_steps)
+    # ``unit``: Baselines' action space (ddpg/training.py: "as far as DDPG is concerned, every
+    # action is in [-1, 1]"): actor, noise, replay, critic and Eq. 6's D see a in [-1, 1],
+    # the env gets a * high; so OU's sigma, parameter noise's delta and Div-DDPG's c and
+    # delta mean the same on every task. ``env``: the learner in the env's units (round 1, and
+    # round 2's first Pusher and Thrower cells), where D on a [-2, 2] task is 4x its
+    # [-1, 1] value. The two are the same arithmetic on a task whose bounds are +-1.
+    actions: str = "unit"
     div: DiversityConfig = field(
         default_factory=lambda: DiversityConfig(alpha_max=100.0, delta=0.04, clip_c=0.5))
 
@@ -76,6 +84,9 @@ class DDPGConfig(MethodConfig):
                      non_negative=("actor_lr", "critic_lr", "learning_starts", "ou_sigma",
                                    "ou_theta", "critic_l2"),
                      unit=("gamma", "tau"))
+        if self.actions not in ACTION_SPACES:
+            raise ValueError(f"unknown actions {self.actions!r}; choose from "
+                             f"{', '.join(ACTION_SPACES)}")
 
 
 def ou_step(x: np.ndarray, theta: float, sigma: float | np.ndarray, dt: float,

@@ -28,6 +28,21 @@ from divrepro.envs.state import env_state, load_env_state
 SATURATED = 0.99  # |a| / a_max above this: the actor's tanh is at its bound
 
 
+def action_bounds(space: gym.spaces.Box, actions: str
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """(low, high) of the learner's actions and the factor that takes them to the env's
+    (None: they are the env's already) under DDPGConfig.actions: ``unit`` is [-1, 1] and
+    ``space.high``, as Baselines' DDPG, which needs bounds symmetric about 0; ``env`` is the
+    space's own bounds."""
+    if actions == "env" or np.all(space.high == 1.0) and np.all(space.low == -1.0):
+        return space.low, space.high, None
+    if not np.array_equal(space.low, -space.high):
+        raise ValueError(f"actions 'unit' scales [-1, 1] by the bound, which needs bounds "
+                         f"symmetric about 0, not {space.low} to {space.high}")
+    ones = np.ones_like(space.high)
+    return -ones, ones, space.high.astype(np.float32)
+
+
 class DDPGTrainer(Trainer):
     """E = len(seeds) copies of ``make_env()``: act, store; every ``rollout_steps`` env steps
     (once learning has started), ``train_steps`` updates (Baselines' cycle; 1 and 1 in the
@@ -51,7 +66,8 @@ class DDPGTrainer(Trainer):
         self.space = space = self.envs[0].action_space
         obs_dim, act_dim = self.envs[0].observation_space.shape[0], space.shape[0]
         n = len(seeds)
-        self.learner = DDPGLearner(cfg, seeds, obs_dim, act_dim, float(np.max(space.high)),
+        self.low, self.high, self.env_scale = action_bounds(space, cfg.actions)
+        self.learner = DDPGLearner(cfg, seeds, obs_dim, act_dim, float(np.max(self.high)),
                                    device, members)
         self.ou_sigma = np.array([m.ou_sigma for m in self.learner.members])[:, None]  # (E, 1)
         self.replay = EnsembleReplay(n, min(cfg.buffer_size, cfg.total_steps), obs_dim,
@@ -70,7 +86,7 @@ class DDPGTrainer(Trainer):
         self.ep_saturated = np.zeros(n)  # summed per step: share of action dims at the bound
         self.humanoid = is_humanoid(self.envs[0])
         self.ep_humanoid = np.zeros((n, 2))  # summed per step: torso height, lean
-        self.act_max = float(np.max(space.high))
+        self.act_max = float(np.max(self.high))
         self.param = cfg.method == "ddpg-param"
         if self.param:
             self._perturb(np.arange(n))
@@ -81,15 +97,18 @@ class DDPGTrainer(Trainer):
                                        for k in members])
 
     def advance(self) -> None:
-        cfg, learner, space, step = self.cfg, self.learner, self.space, self.step
-        actions = learner.act(self.obs, perturbed=self.param)
+        cfg, learner, step = self.cfg, self.learner, self.step
+        actions = learner.act(self.obs, perturbed=self.param)  # the learner's units (actions)
         self.ep_saturated += (np.abs(actions) > SATURATED * self.act_max).mean(axis=1)
         if cfg.method == "ddpg-ou":
             self.ou = ou_step(self.ou, cfg.ou_theta, self.ou_sigma, cfg.ou_dt,
                               self.streams["ou"].next())
             actions = actions + self.ou
-        actions = np.clip(actions, space.low, space.high).astype(np.float32)
-        results = [e.step(a) for e, a in zip(self.envs, actions)]
+        actions = np.clip(actions, self.low, self.high).astype(np.float32)
+        # the env's units (Baselines: max_action * action); x 1 skipped, so a +-1 task's
+        # arithmetic is the same under both readings
+        env_actions = actions if self.env_scale is None else actions * self.env_scale
+        results = [e.step(a) for e, a in zip(self.envs, env_actions)]
         next_obs = np.stack([r[0] for r in results]).astype(np.float32)
         reward = np.array([r[1] for r in results], dtype=np.float64)
         term = np.array([r[2] for r in results])

@@ -38,10 +38,11 @@ PAPER_STEPS = MUJOCO_SPARSE_STEPS
 # The two networks and training schedules (``--network``): ``baselines``, OpenAI Baselines'
 # DDPG of 2018 for every method (DDPGConfig's defaults: layer norm, observation normalisation,
 # critic L2 1e-2, 50 updates per 100 env steps), and ``round1``, as the first reproductions
-# ran (layer norm for parameter noise only, one update per step).
+# ran (layer norm for parameter noise only, one update per step, the learner in the env's
+# action units).
 NETWORKS = ("baselines", "round1")
 ROUND1_NETWORK: dict[str, Any] = {"obs_norm": False, "critic_l2": 0.0, "rollout_steps": 1,
-                                  "train_steps": 1}
+                                  "train_steps": 1, "actions": "env"}
 
 # The settings each method runs with, per network: what `divrepro tune mujoco` chose on
 # SparseReacher's tuning seeds 1000-1002 for round 1 (REPRODUCE.md, "Div-DDPG with its term

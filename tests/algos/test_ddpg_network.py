@@ -42,12 +42,13 @@ def test_every_method_gets_the_baselines_network_and_round1_stays_an_option():
     for method in ("ddpg-ou", "ddpg-param", "ddpg-div-linear", "ddpg-div-dis"):
         cfg = SECTION.config("SparseReacher", method, 100_000, MujocoOptions())
         assert (cfg.layer_norm, cfg.obs_norm, cfg.critic_l2, cfg.rollout_steps,
-                cfg.train_steps) == (True, True, 1e-2, 100, 50)
+                cfg.train_steps, cfg.actions) == (True, True, 1e-2, 100, 50, "unit")
         old = SECTION.config("SparseReacher", method, 100_000, MujocoOptions("round1"))
         assert (old.layer_norm, old.obs_norm, old.critic_l2, old.rollout_steps,
-                old.train_steps) == (method == "ddpg-param", False, 0.0, 1, 1)
+                old.train_steps, old.actions) == (method == "ddpg-param", False, 0.0, 1, 1, "env")
         spec = SECTION.run_spec("SparseReacher", method, 0, "paper", cfg, MujocoOptions())
         assert spec["network"] == "baselines" and spec["agent"]["obs_norm"] is True
+        assert spec["agent"]["actions"] == "unit"  # config.json records the reading
         old_spec = SECTION.run_spec("SparseReacher", method, 0, "paper", old,
                                     MujocoOptions("round1"))
         assert "network" not in old_spec  # round 1's configurations still match
