@@ -32,6 +32,8 @@ TASKS = {
 TASK_DIMS = {"HalfCheetah": (17, 6), "Humanoid": (348, 17), "Pusher": (23, 7),
              "Thrower": (23, 7), "Striker": (23, 7), "SparseReacher": (10, 2),
              "SparseHalfCheetah": (17, 6)}
+# the tasks whose action bounds are +-1, where DDPGConfig.actions' two readings are one run
+UNIT_BOUND_TASKS = ("HalfCheetah", "SparseReacher", "SparseHalfCheetah")
 # the sparse tasks' budgets from Fig. 5 (divrepro/paper.py); 1M for the dense tasks
 PAPER_STEPS = MUJOCO_SPARSE_STEPS
 
@@ -116,8 +118,13 @@ class Mujoco(Section[MujocoOptions]):
     def run_spec(self, cell: str, method: str, seed: int, budget: str, cfg: DDPGConfig,
                  opts: MujocoOptions) -> dict[str, Any]:
         """The base spec plus ``network`` for the baselines network (a run without it ran on
-        round1's, as every run before 2026-12-18 did)."""
+        round1's, as every run before 2026-12-18 did), and ``agent.actions`` only where it
+        changes the run: ``unit`` on a task whose bounds are not +-1 (a run without it learnt
+        in the env's units, as every run before 2026-12-21 23:13 did, or had bounds of +-1,
+        where the two readings are one)."""
         spec = super().run_spec(cell, method, seed, budget, cfg, opts)
+        if cfg.actions == "env" or cell in UNIT_BOUND_TASKS:
+            spec["agent"] = {k: v for k, v in spec["agent"].items() if k != "actions"}
         return spec if opts.network == "round1" else {**spec, "network": opts.network}
 
     def env_spec(self, cell: str, opts: MujocoOptions) -> dict[str, Any]:

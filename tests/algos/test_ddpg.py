@@ -257,10 +257,10 @@ def test_mujoco_configs_carry_the_tuned_presets():
                           MujocoOptions("round1")).div.delta == 0.6
 
 
-def test_the_task_sizes_that_size_replays_are_the_envs():
+def test_the_task_sizes_and_unit_bounds_recorded_in_the_section_are_the_envs():
     import gymnasium as gym
 
-    from divrepro.sections.mujoco import TASK_DIMS, TASKS
+    from divrepro.sections.mujoco import TASK_DIMS, TASKS, UNIT_BOUND_TASKS
 
     assert set(TASK_DIMS) == set(TASKS)
     for task, env_id in TASKS.items():
@@ -268,6 +268,8 @@ def test_the_task_sizes_that_size_replays_are_the_envs():
         got = (env.observation_space.shape[0], env.action_space.shape[0])
         env.close()
         assert got == TASK_DIMS[task], task
+        unit = bool(np.all(env.action_space.high == 1.0) and np.all(env.action_space.low == -1.0))
+        assert unit == (task in UNIT_BOUND_TASKS), task
 
 
 class _EndsAt(gym.Wrapper):

@@ -48,7 +48,15 @@ def test_every_method_gets_the_baselines_network_and_round1_stays_an_option():
                 old.train_steps, old.actions) == (method == "ddpg-param", False, 0.0, 1, 1, "env")
         spec = SECTION.run_spec("SparseReacher", method, 0, "paper", cfg, MujocoOptions())
         assert spec["network"] == "baselines" and spec["agent"]["obs_norm"] is True
-        assert spec["agent"]["actions"] == "unit"  # config.json records the reading
+        # config.json records the reading where it changes the run (bounds not +-1), and
+        # round 1's and the +-1 tasks' configurations still match those run before it
+        assert "actions" not in spec["agent"]
+        pusher = SECTION.config("Pusher", method, 100_000, MujocoOptions())
+        assert SECTION.run_spec("Pusher", method, 0, "paper", pusher,
+                                MujocoOptions())["agent"]["actions"] == "unit"
+        old_pusher = SECTION.config("Pusher", method, 100_000, MujocoOptions("round1"))
+        assert "actions" not in SECTION.run_spec("Pusher", method, 0, "paper", old_pusher,
+                                                 MujocoOptions("round1"))["agent"]
         old_spec = SECTION.run_spec("SparseReacher", method, 0, "paper", old,
                                     MujocoOptions("round1"))
         assert "network" not in old_spec  # round 1's configurations still match
