@@ -35,6 +35,9 @@ MUJOCO_SPARSE_STEPS: dict[str, int] = {"SparseHalfCheetah": 200_000, "SparseReac
 
 # Fig. 5 (a)-(e), the dense tasks, in the paper's panel order; their budget from its x-axes.
 MUJOCO_DENSE_TASKS = ("Humanoid", "HalfCheetah", "Pusher", "Thrower", "Striker")
+# the tasks (ours, gymnasium v5's) whose action bounds are +-1, where DDPGConfig.actions'
+# two readings are one run (sections/mujoco.py, report/load.py; tested against the envs)
+UNIT_BOUND_TASKS = ("HalfCheetah", "SparseReacher", "SparseHalfCheetah")
 MUJOCO_DENSE_STEPS = 1_000_000
 
 # Sec. 4.3's Atari budget in agent steps: 40M frames (the x-axes of Figs. 3-4 run to 10M).

@@ -55,6 +55,15 @@ def test_rebuild_gives_back_each_sections_cell_and_options(tmp_path):
               "agent": {"total_steps": 1_000}}
     assert rebuild(mujoco)[2] == MujocoOptions("round1")  # no "network": round 1's
     assert rebuild({**mujoco, "network": "baselines"})[2] == MujocoOptions("baselines")
+    # a +-2 task's run that records no action space learnt in the env's units
+    pusher = {**mujoco, "env": {"task": "Pusher"}, "network": "baselines"}
+    assert rebuild(pusher)[2] == MujocoOptions("baselines", actions="env")
+    unit = {**pusher, "agent": {"total_steps": 1_000, "actions": "unit"}}
+    assert rebuild(unit)[2] == MujocoOptions("baselines", actions="unit")
+    section, cell, opts, steps = rebuild(pusher)  # and its rebuilt spec is the committed one
+    spec = section.run_spec(cell, "ddpg-ou", 0, "paper", section.config(cell, "ddpg-ou",
+                                                                       steps, opts), opts)
+    assert "actions" not in spec["agent"] and spec["network"] == "baselines"
 
 
 def test_verify_cli_exits_0_when_identical_and_names_the_cpus(tmp_path):

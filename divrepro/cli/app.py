@@ -27,6 +27,7 @@ from divrepro.cli.common import (
 )
 from divrepro.cli.gap import gap
 from divrepro.cli.options import (
+    ACTIONS_HELP,
     ATARI_GAMES,
     ATARI_METHODS,
     GRID_CELLS,
@@ -162,12 +163,14 @@ def gridworld(
 @run_options(3, 10_000)
 @named_cells("--task", MUJOCO_TASKS, MUJOCO_METHODS, device="auto")
 def mujoco(cells: SimpleNamespace, run: SimpleNamespace,
-           network: Annotated[str, typer.Option(help=NETWORK_HELP)] = "baselines") -> None:
+           network: Annotated[str, typer.Option(help=NETWORK_HELP)] = "baselines",
+           actions: Annotated[str | None, typer.Option(help=ACTIONS_HELP,
+                                                       show_default=False)] = None) -> None:
     """Fig. 5: DDPG with OU noise, parameter noise and Div-DDPG on MuJoCo tasks (Sec. 4.4)."""
     from divrepro.sections.mujoco import MujocoOptions
 
     train_named("mujoco", "--task", cells, run, "Average return over the last ten episodes",
-                "{:.2f}", MujocoOptions(network=network))
+                "{:.2f}", MujocoOptions(network=network, actions=actions))
 
 
 def train_named(section_name: str, flag: str, cells: SimpleNamespace, run: SimpleNamespace,

@@ -121,6 +121,10 @@ NETWORK_HELP = ("The DDPG network and schedule of every method: baselines (OpenA
                 "of 2018: layer norm, observation normalisation, critic L2 1e-2, 50 updates "
                 "per 100 env steps) or round1 (as the first reproductions ran: layer norm for "
                 "parameter noise only, one update per step). Recorded in config.json.")
+ACTIONS_HELP = ("The learner's action space: unit (Baselines': actor, noise, replay, critic and "
+                "Eq. 6's D in [-1, 1], the env gets the action times its bound) or env (the "
+                "env's own units, round 1's and round 2's first Pusher and Thrower cells). "
+                "[default: the network's: unit for baselines, env for round1]")
 MUJOCO_METHODS = ("ddpg-ou, ddpg-param, ddpg-div-linear or ddpg-div-dis; repeatable. "
                   "[default: all four]")
 ATARI_GAMES = ("Freeway, Venture, MontezumaRevenge, Alien, Qbert, Frostbite, Enduro or "

@@ -14,10 +14,14 @@ import pandas as pd
 
 from divrepro.core.errors import UserError
 from divrepro.core.progress import PROGRESS_COLUMNS
-from divrepro.paper import METHOD_LABELS
+from divrepro.paper import METHOD_LABELS, UNIT_BOUND_TASKS
 
 # how a Div-A2C run of round 1's Eq. 9 reading is named wherever it is shown
 ROUND1_PRIORS = " (round 1's P and tie rule)"
+ENV_ACTIONS = "baselines-env-actions"  # Run.network of a superseded env-units run
+# what a claim's title adds for a MuJoCo run's network (Baselines' network says nothing)
+NETWORK_NOTES = {"round1": " (round 1's network)", "baselines": "",
+                 ENV_ACTIONS: " (Baselines' network, the learner in env action units)"}
 
 
 @dataclass
@@ -55,8 +59,16 @@ class Run:
     @property
     def network(self) -> str:
         """A MuJoCo run's DDPG network: ``baselines``, or ``round1`` for a run that records
-        none (every run before 2026-12-18)."""
-        return str(self.spec.get("network", "round1"))
+        none (every run before 2026-12-18); ``baselines-env-actions`` for a baselines run
+        whose learner worked in the env's action units on a task whose bounds are not +-1
+        (it records no ``agent.actions``: round 2's first Pusher and Thrower cells), so it
+        never shares a cell with a run in Baselines' [-1, 1] action space."""
+        network = str(self.spec.get("network", "round1"))
+        task = self.spec.get("env", {}).get("task")
+        if (network == "baselines" and "actions" not in self.spec.get("agent", {})
+                and task not in UNIT_BOUND_TASKS):
+            return ENV_ACTIONS
+        return network
 
     @property
     def prior_round(self) -> int:

@@ -8,7 +8,7 @@ import pandas as pd
 
 from divrepro.activity import CELL_ACTIVE_MIN, cell_activity, saturated_share
 from divrepro.paper import ATARI_REFERENCE
-from divrepro.report.load import Run
+from divrepro.report.load import ENV_ACTIONS, Run
 from divrepro.stats import LAST_EPISODES, running_last_k_mean
 
 CELL_KEY = {"mujoco": "task", "atari": "game"}
@@ -158,7 +158,8 @@ def scores_markdown(df: pd.DataFrame, section: str) -> str:
     return "\n".join(head)
 
 
-NETWORK_LABELS = {"round1": "round 1", "baselines": "Baselines"}
+NETWORK_LABELS = {"round1": "round 1", "baselines": "Baselines",
+                  ENV_ACTIONS: "Baselines, env action units"}
 
 
 def _found(found: int, seeds: int, first: float) -> str:

@@ -26,7 +26,7 @@ from divrepro.report.claims import (
     readings,
     stratified_permutation_p,
 )
-from divrepro.report.load import Run, condition_label
+from divrepro.report.load import NETWORK_NOTES, Run, condition_label
 from divrepro.report.scores import ends_on_back, first_reward_step, last_ten_mean
 from divrepro.report.two_claims import finding, found, keeping
 from divrepro.stats import MIN_SEEDS, first_success_fraction, stratified_diff_ci
@@ -156,7 +156,7 @@ def mujoco_claims(runs: list[Run]) -> list[Claim]:
     cells = _mujoco_cells(runs, MUJOCO_SPARSE)
     out = []
     for network in sorted({k[0] for k in cells}):
-        where = " (round 1's network)" if network == "round1" else ""
+        where = NETWORK_NOTES[network]
         for div, div_label in DIV_DDPG.items():
             for base, base_label in DDPG_BASELINES.items():
                 tasks = sorted(t for t in MUJOCO_SPARSE if (network, t, div) in cells
@@ -197,7 +197,7 @@ def mujoco_dense_claims(runs: list[Run]) -> list[Claim]:
     cells = _mujoco_cells(runs, {t: MUJOCO_DENSE_STEPS for t in MUJOCO_DENSE_TASKS})
     out = []
     for network in sorted({k[0] for k in cells}):
-        where = " (round 1's network)" if network == "round1" else ""
+        where = NETWORK_NOTES[network]
         for task in [t for t in MUJOCO_DENSE_TASKS if any(k[:2] == (network, t) for k in cells)]:
             for div, div_label in DIV_DDPG.items():
                 for base, base_label in DDPG_BASELINES.items():

@@ -9,12 +9,12 @@ import gymnasium as gym
 import torch
 
 import divrepro.envs  # noqa: F401  (registers the sparse and arm tasks)
-from divrepro.algos.ddpg import METHODS, DDPGConfig
+from divrepro.algos.ddpg import ACTION_SPACES, METHODS, DDPGConfig
 from divrepro.algos.ddpg_trainer import DDPGTrainer
 from divrepro.core.errors import UserError
 from divrepro.core.knobs import apply_point
 from divrepro.core.replay import replay_bytes
-from divrepro.paper import MUJOCO_DENSE_STEPS, MUJOCO_SPARSE_STEPS
+from divrepro.paper import MUJOCO_DENSE_STEPS, MUJOCO_SPARSE_STEPS, UNIT_BOUND_TASKS
 from divrepro.sections.base import Section, learning_starts_for
 
 # Thrower and Striker: gymnasium dropped them; ours are in divrepro/envs/arm_tasks.py.
@@ -32,8 +32,6 @@ TASKS = {
 TASK_DIMS = {"HalfCheetah": (17, 6), "Humanoid": (348, 17), "Pusher": (23, 7),
              "Thrower": (23, 7), "Striker": (23, 7), "SparseReacher": (10, 2),
              "SparseHalfCheetah": (17, 6)}
-# the tasks whose action bounds are +-1, where DDPGConfig.actions' two readings are one run
-UNIT_BOUND_TASKS = ("HalfCheetah", "SparseReacher", "SparseHalfCheetah")
 # the sparse tasks' budgets from Fig. 5 (divrepro/paper.py); 1M for the dense tasks
 PAPER_STEPS = MUJOCO_SPARSE_STEPS
 
@@ -71,14 +69,20 @@ PRESETS: dict[str, dict[str, dict[str, Any]]] = {
 
 @dataclass(frozen=True)
 class MujocoOptions:
-    """``network``: baselines (the default) or round1 (NETWORKS)."""
+    """``network``: baselines (the default) or round1 (NETWORKS); ``actions``: the learner's
+    action space (DDPGConfig.actions, ACTION_SPACES), None for the network's own (baselines
+    ``unit``, round1 ``env``)."""
 
     network: str = "baselines"
+    actions: str | None = None
 
     def __post_init__(self) -> None:
         if self.network not in NETWORKS:
             raise UserError(f"unknown --network {self.network!r}; choose from "
                             f"{', '.join(NETWORKS)}")
+        if self.actions is not None and self.actions not in ACTION_SPACES:
+            raise UserError(f"unknown --actions {self.actions!r}; choose from "
+                            f"{', '.join(ACTION_SPACES)}")
 
 
 class Mujoco(Section[MujocoOptions]):
@@ -105,6 +109,8 @@ class Mujoco(Section[MujocoOptions]):
         preset for it (PRESETS)."""
         network = ({} if opts.network == "baselines"
                    else {**ROUND1_NETWORK, "layer_norm": method == "ddpg-param"})
+        if opts.actions is not None:
+            network["actions"] = opts.actions
         cfg = DDPGConfig(method=method, total_steps=total_steps,
                          learning_starts=learning_starts_for(total_steps), **network)
         return apply_point(cfg, PRESETS[opts.network].get(method, {}))

@@ -74,7 +74,8 @@ def test_ddpg_learns_pendulum(method):
     # A random policy scores about -1,200; a swing-up policy better than -400. The median
     # seed, since one seed may lose its swing-up near the end of so short a run: seed 0 of
     # Div-DDPG did on an AVX2-only CPU (-1,051 after reaching -129) and not on an AVX-512 one,
-    # whose kernels round differently.
+    # whose kernels round differently (both under the env-units reading of the learner's
+    # actions; since 2026-12-21 it learns in [-1, 1], Pendulum's bounds being +-2).
     assert np.median(final) > -400, final
 
 

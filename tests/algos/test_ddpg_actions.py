@@ -56,6 +56,15 @@ def test_unit_actions_make_a_run_blind_to_the_envs_action_scale(method):
         assert not env_units["distance_mean"].equals(unit["distance_mean"])
 
 
+def test_a_unit_bound_task_is_one_run_under_both_readings():
+    """On bounds of +-1 the two readings are the same arithmetic (so the runs before the
+    reading existed stand as ``unit`` runs)."""
+    cfg = DDPGConfig(method="ddpg-div-dis", total_steps=400, learning_starts=100,
+                     rollout_steps=50, train_steps=25)
+    env_units = DDPGConfig(**{**cfg.__dict__, "actions": "env"})
+    pd.testing.assert_frame_equal(_rows(cfg, _Halved), _rows(env_units, _Halved))
+
+
 @pytest.mark.parametrize("actions, factor", [("unit", 2.0), ("env", 1.0)])
 def test_the_replay_keeps_the_learners_units_and_the_env_gets_them_scaled(actions, factor):
     cfg = DDPGConfig(method="ddpg-ou", total_steps=100, learning_starts=100, actions=actions)
@@ -64,6 +73,7 @@ def test_the_replay_keeps_the_learners_units_and_the_env_gets_them_scaled(action
     for _ in range(40):
         trainer.advance()
     stored = trainer.replay.actions[0, :40]
+    assert trainer.act_max == 2.0 / factor  # the saturation test's bound, in the same units
     assert np.abs(stored).max() <= (1.0 if actions == "unit" else 2.0)
     np.testing.assert_array_equal(np.stack(env.sent), stored * factor)
     trainer.close()

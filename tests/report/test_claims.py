@@ -446,6 +446,7 @@ def _dense(task: str, method: str, last10s: list[float], grad_share: float | Non
     for k, v in enumerate(last10s):
         r = _ddpg_run(task, method, k, steps, grad_share=grad_share)
         r.spec["network"] = "baselines"
+        r.spec.setdefault("agent", {})["actions"] = "unit"  # as config.json records off +-1
         r.result["last10_return"] = v
         for name, value in columns.items():
             r.progress[name] = value
@@ -483,3 +484,18 @@ def test_dense_panel_claims_read_last_ten_returns_per_task_and_set_inactive_cell
                  "Humanoid (last ten episodes)"]
     assert hum.verdict.startswith("undecided") and hum.seeds == "4 per cell"
     assert "Div-DDPG (Linear) 300 / 1.20, DDPG with OU noise 60 / 0.90" in hum.evidence
+
+
+def test_a_superseded_env_units_run_never_shares_a_cell_with_a_unit_one():
+    """Round 2's first Pusher runs (Baselines' network, no ``agent.actions``) learnt in the
+    env's units: Run.network sets them apart; a +-1 task's runs need no record."""
+    from divrepro.report.load import ENV_ACTIONS
+
+    def net(task: str, agent: dict) -> str:
+        spec = {"section": "mujoco", "env": {"task": task}, "method": "ddpg-ou", "seed": 0,
+                "network": "baselines", "agent": agent}
+        return Run(Path("."), spec, pd.DataFrame(), {}).network
+
+    assert net("Pusher", {}) == ENV_ACTIONS
+    assert net("Pusher", {"actions": "unit"}) == "baselines"
+    assert net("HalfCheetah", {}) == "baselines"
