@@ -38,6 +38,13 @@ MUJOCO_DENSE_TASKS = ("Humanoid", "HalfCheetah", "Pusher", "Thrower", "Striker")
 # the tasks (ours, gymnasium v5's) whose action bounds are +-1, where DDPGConfig.actions'
 # two readings are one run (sections/mujoco.py, report/load.py; tested against the envs)
 UNIT_BOUND_TASKS = ("HalfCheetah", "SparseReacher", "SparseHalfCheetah")
+
+
+def recorded_actions(task: str, agent: dict) -> str | None:
+    """The learner's action space a MuJoCo run's config.json (its ``agent``) implies: the one
+    it records, else ``env`` off +-1 bounds (every run before 2026-12-21 23:13 learnt in the
+    env's units), None on a +-1 task, where the two readings are one run."""
+    return agent.get("actions", None if task in UNIT_BOUND_TASKS else "env")
 MUJOCO_DENSE_STEPS = 1_000_000
 
 # Sec. 4.3's Atari budget in agent steps: 40M frames (the x-axes of Figs. 3-4 run to 10M).

@@ -134,14 +134,11 @@ def rebuild(run: dict[str, Any]) -> tuple[Any, str, Any, int]:
                             # runs before the option had round 1's tie rule
                             prior_tie=None if dqn else agent.get("prior_tie", "middle"))
     else:
-        from divrepro.paper import UNIT_BOUND_TASKS
+        from divrepro.paper import recorded_actions
         from divrepro.sections.mujoco import MujocoOptions
 
-        # a run that records no action space learnt in the env's units (every run before
-        # 2026-12-21 23:13), which on a +-1 task is the same run as ``unit``
-        unit_bound = run["env"]["task"] in UNIT_BOUND_TASKS
         opts = MujocoOptions(network=run.get("network", "round1"),
-                             actions=agent.get("actions", None if unit_bound else "env"))
+                             actions=recorded_actions(run["env"]["task"], agent))
     return section, cell_of(run), opts, int(agent["total_steps"])
 
 

@@ -63,12 +63,12 @@ class DDPGTrainer(Trainer):
         super().__init__(seeds, cfg.total_steps)
         self.cfg = cfg
         self.envs = [make_env() for _ in seeds]
-        self.space = space = self.envs[0].action_space
+        space = self.envs[0].action_space
         obs_dim, act_dim = self.envs[0].observation_space.shape[0], space.shape[0]
         n = len(seeds)
         self.low, self.high, self.env_scale = action_bounds(space, cfg.actions)
-        self.learner = DDPGLearner(cfg, seeds, obs_dim, act_dim, float(np.max(self.high)),
-                                   device, members)
+        self.act_max = float(np.max(self.high))  # the learner's bound, in its units
+        self.learner = DDPGLearner(cfg, seeds, obs_dim, act_dim, self.act_max, device, members)
         self.ou_sigma = np.array([m.ou_sigma for m in self.learner.members])[:, None]  # (E, 1)
         self.replay = EnsembleReplay(n, min(cfg.buffer_size, cfg.total_steps), obs_dim,
                                      action_dim=act_dim)
@@ -86,7 +86,6 @@ class DDPGTrainer(Trainer):
         self.ep_saturated = np.zeros(n)  # summed per step: share of action dims at the bound
         self.humanoid = is_humanoid(self.envs[0])
         self.ep_humanoid = np.zeros((n, 2))  # summed per step: torso height, lean
-        self.act_max = float(np.max(self.high))
         self.param = cfg.method == "ddpg-param"
         if self.param:
             self._perturb(np.arange(n))

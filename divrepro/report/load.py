@@ -14,7 +14,7 @@ import pandas as pd
 
 from divrepro.core.errors import UserError
 from divrepro.core.progress import PROGRESS_COLUMNS
-from divrepro.paper import METHOD_LABELS, UNIT_BOUND_TASKS
+from divrepro.paper import METHOD_LABELS, recorded_actions
 
 # how a Div-A2C run of round 1's Eq. 9 reading is named wherever it is shown
 ROUND1_PRIORS = " (round 1's P and tie rule)"
@@ -65,8 +65,7 @@ class Run:
         never shares a cell with a run in Baselines' [-1, 1] action space."""
         network = str(self.spec.get("network", "round1"))
         task = self.spec.get("env", {}).get("task")
-        if (network == "baselines" and "actions" not in self.spec.get("agent", {})
-                and task not in UNIT_BOUND_TASKS):
+        if network == "baselines" and recorded_actions(task, self.spec.get("agent", {})) == "env":
             return ENV_ACTIONS
         return network
 
