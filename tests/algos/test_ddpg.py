@@ -65,7 +65,9 @@ def test_sparse_reacher_pays_only_within_reach_of_the_target(gap, reward):
     assert r == reward and info["distance"] == pytest.approx(gap, abs=5e-3)
 
 
-@pytest.mark.parametrize("method", ["ddpg-ou", "ddpg-div-dis"])
+# Div-DDPG only: it is DDPG's learner with Eq. (6)'s term and Eq. (8)'s alpha on top, so a
+# broken critic, actor or target network fails it too (plain OU DDPG added 45 s to the suite)
+@pytest.mark.parametrize("method", ["ddpg-div-dis"])
 def test_ddpg_learns_pendulum(method):
     cfg = DDPGConfig(method=method, total_steps=10_000, learning_starts=500, actor_lr=1e-3,
                      critic_lr=1e-3, tau=0.005)

@@ -33,11 +33,13 @@ def test_atari_cli_smoke_then_skip_and_bad_inputs(tmp_path):
     spec = json.loads((seed_dir / "config.json").read_text())["run"]
     assert spec["env"]["sticky_actions"] == 0.0 and spec["agent"]["n_priors"] == 5
     assert spec["agent"]["prior_target"] == "soft"
+    assert json.loads((seed_dir / "result.json").read_text())["steps"] == 500  # the smoke budget
     progress = pd.read_csv(seed_dir / "progress.csv")
     assert {"grad_share", "alpha_floor_share", "clipped_share"} <= set(progress.columns)
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
     assert r.returncode == 0 and "already finished" in r.stdout + r.stderr
-    argmax = [*cmd[:-1], str(tmp_path / "argmax"), "--prior-target", "argmax"]
+    # only its config.json is read: the fewest steps an A2C update takes (16 envs x 5)
+    argmax = [*cmd[:-1], str(tmp_path / "argmax"), "--prior-target", "argmax", "--steps", "80"]
     r = subprocess.run(argmax, capture_output=True, text=True, timeout=600, env=env)
     assert r.returncode == 0, r.stderr
     spec = json.loads((tmp_path / "argmax" / "atari" / "Qbert" / "div-a2c-rea" / "seed-0"
@@ -183,7 +185,7 @@ def test_atari_cli_resumes_a_killed_freeway_run(tmp_path):
 
     runs = tmp_path / "runs"
     cmd = CLI + ["atari", "--game", "Freeway", "--method", "dqn", "--seeds", "1", "--budget",
-                 "smoke", "--steps", "1500", "--checkpoint-every", "300", "--device", "cpu",
+                 "smoke", "--steps", "800", "--checkpoint-every", "300", "--device", "cpu",
                  "--runs-dir", str(runs)]
     seed_dir = runs / "atari" / "Freeway" / "dqn" / "seed-0"
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -198,6 +200,6 @@ def test_atari_cli_resumes_a_killed_freeway_run(tmp_path):
     assert r.returncode == 0, r.stderr
     events = [line.split()[2] for line in (seed_dir / "history.log").read_text().splitlines()]
     assert events[0] == "start" and "resume" in events and events[-1] == "finish", events
-    assert json.loads((seed_dir / "result.json").read_text())["steps"] == 1500
+    assert json.loads((seed_dir / "result.json").read_text())["steps"] == 800
     # a Freeway episode lasts 2,048 agent steps, so none has ended yet: the header alone
     assert list(pd.read_csv(seed_dir / "progress.csv").columns[:2]) == ["step", "frames"]

@@ -33,14 +33,16 @@ def _trainer(cfgs, seeds):
 
 
 def test_every_member_of_a_grid_equals_its_solo_run():
-    grid = _trainer(MEMBERS, SEEDS)
+    # 900 steps (700 updates) of each; test_schedules_by_hand works MEMBERS' 1,500 by hand
+    members = [dataclasses.replace(m, total_steps=900) for m in MEMBERS]
+    grid = _trainer(members, SEEDS)
     grid.run()
-    for k, (cfg, seed) in enumerate(zip(MEMBERS, SEEDS)):
+    for k, (cfg, seed) in enumerate(zip(members, SEEDS)):
         solo = _trainer([cfg], [seed])
         solo.run()
         got = pd.DataFrame(grid.rows[k]).drop(columns="wall_time")
         want = pd.DataFrame(solo.rows[0]).drop(columns="wall_time")
-        assert len(want) > 10 and want["updates"].sum() > 1_000
+        assert len(want) > 5 and want["updates"].sum() > 600
         pd.testing.assert_frame_equal(got, want)
         for p_grid, p_solo in zip(grid.learner.online.parameters(),
                                   solo.learner.online.parameters()):
@@ -48,7 +50,8 @@ def test_every_member_of_a_grid_equals_its_solo_run():
     # the settings really differed: fixed, floored and linear alphas; same seed, other runs
     alpha = grid.learner.term.alpha
     assert alpha[2] == 0.5 and alpha[4] == 0.25
-    assert alpha[3] == pytest.approx(2.0 * (1 - (grid.learner.updates + 199) / 1_500), abs=0.01)
+    left = 1 - (grid.learner.updates + 199) / members[3].total_steps
+    assert alpha[3] == pytest.approx(2.0 * left, abs=0.01)
     assert not pd.DataFrame(grid.rows[0]).drop(columns="wall_time").equals(
         pd.DataFrame(grid.rows[1]).drop(columns="wall_time"))
 
@@ -57,9 +60,9 @@ def test_dqn_and_div_dqn_on_both_grids_as_one_ensemble_equal_their_solo_runs():
     """Table 1's merged cells: DQN (its own lr and epsilon decay) and Div-DQN members, on the
     sparse and the deceptive grid of one size, in one ensemble; each equals its run alone,
     logs (a DQN member logs no alpha) and weights."""
-    dqn = DQNConfig(method="dqn", total_steps=1_500, learning_starts=200, lr=1e-4,
+    dqn = DQNConfig(method="dqn", total_steps=900, learning_starts=200, lr=1e-4,
                     exploration_fraction=0.3)
-    div = DQNConfig(method="div-dqn", total_steps=1_500, learning_starts=200,
+    div = DQNConfig(method="div-dqn", total_steps=900, learning_starts=200,
                     div=DiversityConfig(rule="fixed", alpha_init=0.1, clip_c=0.01))
     members = [(dqn, 0, "sparse"), (dqn, 1, "deceptive"), (div, 0, "sparse"),
                (div, 0, "deceptive"), (dqn, 2, "sparse")]

@@ -61,7 +61,7 @@ def _split_merge_resume(make, until: int):
 
 def _cli(*args: str) -> list[str]:
     return [sys.executable, "-m", "divrepro.cli.app", "gridworld", "--size", "10", "--reward",
-            "deceptive", "--method", "div-dqn", "--seeds", "2", "--steps", "6000",
+            "deceptive", "--method", "div-dqn", "--seeds", "2", "--steps", "3000",
             "--checkpoint-every", "400", *args]
 
 

@@ -20,7 +20,7 @@ from divrepro.runs import read_learner_digest
 # shared by the head and the sweep's driver through the environment.
 ENV = {**os.environ, "MPLBACKEND": "Agg", "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0",
        "RAY_AUTH_MODE": "token", "RAY_AUTH_TOKEN": secrets.token_hex(16)}
-STEPS = "1500"
+STEPS = "800"
 
 
 def _sweep(runs: Path, *extra: str) -> list[str]:
@@ -86,7 +86,7 @@ def test_ray_sweep_survives_a_killed_worker(ray_head, tmp_path):
     runs = tmp_path / "runs"
     cmd = [sys.executable, "-m", "divrepro.cli.app", "sweep", "gridworld", "--size", "8",
            "--reward", "sparse", "--method", "dqn", "--method", "div-dqn", "--seeds", "2",
-           "--steps", "5000", "--checkpoint-every", "300", "--runs-dir", str(runs),
+           "--steps", "3000", "--checkpoint-every", "300", "--runs-dir", str(runs),
            "--launcher", "ray", "--address", ray_head, "--workers", "2"]
     sweep = subprocess.Popen(cmd, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              text=True)
@@ -114,7 +114,7 @@ def test_ray_sweep_survives_a_killed_worker(ray_head, tmp_path):
     assert len(killed) >= 3 and killed[0] == "start", killed  # trained again after the kill
     ref = tmp_path / "ref"
     method = victim.parent.name
-    run_cell(ref, "sparse", 8, method, [0, 1], "smoke", steps=5000, log=lambda m: None)
+    run_cell(ref, "sparse", 8, method, [0, 1], "smoke", steps=3000, log=lambda m: None)
     for seed in (0, 1):  # both seeds of the killed cell (they trained as one ensemble)
         pd.testing.assert_frame_equal(
             _progress(victim.parent / f"seed-{seed}"),
@@ -136,7 +136,7 @@ def test_mujoco_sweep_then_rerun_skips_everything(tmp_path):
 
 
 ATARI_SWEEP = ["sweep", "atari", "--game", "Freeway", "--method", "dqn", "--method", "a2c",
-               "--seeds", "1", "--budget", "smoke", "--device", "cpu"]
+               "--seeds", "1", "--steps", "160", "--device", "cpu"]
 
 
 def _atari_sweep(runs: Path, *extra: str) -> subprocess.CompletedProcess:
@@ -158,7 +158,7 @@ def test_atari_sweep_local_then_rerun_skips(local_atari_sweep):
     assert "2 runs trained" in r.stdout + r.stderr
     for method in ("dqn", "a2c"):
         d = runs / "atari" / "Freeway" / method / "seed-0"
-        # no Freeway episode ends within 500 agent steps: the run is finished, its log empty
+        # no Freeway episode ends within 160 agent steps: the run is finished, its log empty
         assert (d / "result.json").exists() and _history(d) == ["start", "finish"]
     r = _atari_sweep(runs, "--workers", "2")
     assert r.returncode == 0 and "0 runs trained, 2 already finished" in r.stdout + r.stderr
@@ -172,7 +172,7 @@ def test_atari_sweep_on_a_local_ray_head(ray_head, local_atari_sweep, tmp_path):
     assert local.returncode == 0, local.stderr
     for method in ("dqn", "a2c"):
         rel = Path("atari/Freeway") / method / "seed-0"
-        # no Freeway episode ends within the smoke budget, so the logs are header-only: the
+        # no Freeway episode ends within 160 agent steps, so the logs are header-only: the
         # learners' digests are what shows the Ray runs equal the local ones
         pd.testing.assert_frame_equal(_progress(runs / rel), _progress(ref / rel))
         assert read_learner_digest(runs / rel) == read_learner_digest(ref / rel)

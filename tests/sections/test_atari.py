@@ -1,6 +1,7 @@
 """Atari section: ICM, NoisyLinear, Eq. 7 and n-step returns by hand; the frame-once replay;
 every method at the smoke budget (learning CartPole is in test_atari_learning.py)."""
 
+import json
 import math
 
 import numpy as np
@@ -161,13 +162,16 @@ def test_episode_tracker_sums_unclipped_returns_across_lives():
 
 
 @pytest.mark.parametrize("method", ar.METHODS)
-def test_every_method_runs_the_smoke_budget_on_freeway(method, tmp_path):
-    out = run_atari(tmp_path, "Freeway", method, [0], "smoke", device="cpu")
+def test_every_method_trains_on_freeway(method, tmp_path):
+    """200 agent steps: past learning starts (50) for the DQN family, two A2C updates (16 envs x
+    5 steps each) with a prior frozen after the first. The smoke budget itself (500) runs in
+    test_atari_cli.py."""
+    out = run_atari(tmp_path, "Freeway", method, [0], "smoke", steps=200, device="cpu")
     assert out[0].status == "trained"
     progress = pd.read_csv(out[0].path / "progress.csv")
     assert list(progress.columns[:2]) == ["step", "frames"]
-    result = (out[0].path / "result.json").read_text()
-    assert f'"steps": {ar.SMOKE_STEPS}' in result
+    result = json.loads((out[0].path / "result.json").read_text())
+    assert result["steps"] == 200
 
 
 def test_div_a2c_freezes_priors_keeps_the_latest_five():

@@ -30,8 +30,10 @@ def test_a2c_learns_cartpole_through_the_atari_code_path(precision):
 
 @pytest.mark.parametrize("precision", PRECISIONS_TO_LEARN)
 def test_dqn_learns_cartpole_through_the_atari_code_path(precision):
-    cfg = atari_dqn_config(method="dqn", total_steps=20_000, learning_starts=1_000, lr=1e-3,
-                             train_freq=1, target_update=500, buffer_size=20_000, eps_final=0.02,
+    # an update every second step: 5,500 updates reach 246-264 on seeds 0 and 1 (the AMD EPYC
+    # 23/1, AVX2), where 20,000 steps at one update a step cost the suite twice the time
+    cfg = atari_dqn_config(method="dqn", total_steps=12_000, learning_starts=1_000, lr=1e-3,
+                             train_freq=2, target_update=500, buffer_size=20_000, eps_final=0.02,
                              precision=precision)
     trainer = dqn_trainer.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
     trainer.run()

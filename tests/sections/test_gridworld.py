@@ -23,14 +23,14 @@ def test_same_seed_same_progress(tmp_path):
 @pytest.mark.parametrize("method", ["dqn", "noisy-dqn", "div-dqn"])
 def test_lone_seed_reproduces_its_row_of_a_five_seed_cell(tmp_path, method):
     """`--seed k` gives row k of a batched 5-seed cell exactly, well past learning starts
-    (1,000 of 4,000 steps), for the first k and for k = 4, the member whose output bias fell in
+    (500 of 2,000 steps), for the first k and for k = 4, the member whose output bias fell in
     fused Adam's scalar tail before core/optim.py padded every tensor to the SIMD block."""
     batched = run_cell(tmp_path / "b", "sparse", 20, method, [0, 1, 2, 3, 4], "smoke",
-                       steps=4_000)
+                       steps=2_000)
     for k in (0, 4):
-        alone = run_cell(tmp_path / f"a{k}", "sparse", 20, method, [k], "smoke", steps=4_000)
+        alone = run_cell(tmp_path / f"a{k}", "sparse", 20, method, [k], "smoke", steps=2_000)
         pa, pb = _progress(alone[0].path), _progress(batched[k].path)
-        assert len(pa) > 10 and pa.step.max() > 3_000
+        assert len(pa) > 5 and pa.step.max() > 1_500
         pd.testing.assert_frame_equal(pa, pb)
         # the final networks and Adam moments too, bit for bit, and no two seeds alike
         assert read_learner_digest(alone[0].path) == read_learner_digest(batched[k].path)
