@@ -131,8 +131,8 @@ class Atari(Section[AtariOptions]):
             raise ValueError("Atari trains one seed at a time: no ensemble members")
         (seed,) = seeds
         if isinstance(cfg, DQNConfig):
-            return FrameDQNTrainer(cfg, lambda: make_env(cell, 1, seed), seed, device)
-        return A2CTrainer(cfg, lambda n: make_env(cell, n, seed), seed, device)
+            return FrameDQNTrainer(cfg, lambda: make_env(cell, 1), seed, device)
+        return A2CTrainer(cfg, lambda n: make_env(cell, n), seed, device)
 
 
 SECTION = Atari()

@@ -41,6 +41,26 @@ def test_atari_vector_env_gets_the_recorded_conventions(monkeypatch):
     env.close()
 
 
+def test_a_seeded_reset_forgets_what_came_before():
+    """The trainers reset their env with their own seed, so the sections' make_env skips its
+    own reset: that holds only if a seeded reset leaves the games as that seed makes them,
+    whether the env is fresh or has been reset and stepped before."""
+    fresh = atari.make_env("Freeway", 2)
+    used = atari.make_env("Freeway", 2, 0)
+    for _ in range(30):
+        used.step(np.array([1, 2]))
+    a, _ = fresh.reset(seed=7)
+    b, _ = used.reset(seed=7)
+    assert np.array_equal(a, b)
+    for t in range(40):
+        act = np.array([t % 3, (t + 1) % 3])
+        a, ra, *_ = fresh.step(act)
+        b, rb, *_ = used.step(act)
+        assert np.array_equal(a, b) and np.array_equal(ra, rb), t
+    fresh.close()
+    used.close()
+
+
 def test_a_freeway_game_lasts_its_fixed_time_at_frame_skip_4():
     """Freeway's game is 2 min 16 s (8,160-8,200 frames at 60 Hz): about 2,050 agent steps at
     frame skip 4, and a reward is a crossing (1 point, unclipped)."""
