@@ -37,11 +37,11 @@ ALE_SETTINGS: dict[str, Any] = {
     "autoreset_mode": "SameStep"}
 
 
-def make_env(game: str, num_envs: int, seed: int | None = None) -> gym.vector.VectorEnv:
-    """``num_envs`` copies of ``game`` (a key of GAMES, or CartPole-v1), reset with ``seed``
-    where one is given. The trainers reset their env themselves, with their own seed, so the
-    sections give none: a reset of 16 ALE games costs about 6 s on a 2-core AVX2 EPYC, and a
-    seeded reset leaves every game as that seed makes it whatever came before."""
+def make_env(game: str, num_envs: int) -> gym.vector.VectorEnv:
+    """``num_envs`` copies of ``game`` (a key of GAMES, or CartPole-v1), not yet reset: the
+    caller resets it with its seed (the trainers do, with theirs). One reset, not two: a reset
+    of 16 ALE games costs about 6 s on a 2-core AVX2 EPYC, and a seeded reset leaves every game
+    as that seed makes it whatever came before."""
     if game == CARTPOLE:
         env: gym.vector.VectorEnv = gym.vector.SyncVectorEnv(
             [lambda: gym.make(CARTPOLE) for _ in range(num_envs)],
@@ -53,8 +53,6 @@ def make_env(game: str, num_envs: int, seed: int | None = None) -> gym.vector.Ve
                              num_threads=min(num_envs, os.cpu_count() or 1), **ALE_SETTINGS)
     else:
         raise UserError(f"unknown game {game!r}; choose from {', '.join(GAMES)}")
-    if seed is not None:
-        env.reset(seed=seed)
     return env
 
 

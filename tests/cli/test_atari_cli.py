@@ -102,12 +102,12 @@ def test_resume_continues_from_a_checkpoint(family):
                                  buffer_size=600)
 
         def make():
-            return dqn_trainer.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
+            return dqn_trainer.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1), 0)
     else:
         cfg = a2c.A2CConfig(method="div-a2c-pro", total_steps=1_600, num_envs=4, prior_every=2)
 
         def make():
-            return a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
+            return a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n), 0)
     part = make()
     part.run(until=cfg.total_steps // 2)
     blob = checkpoint.encode(checkpoint.split(part.state_dict(), 0))
@@ -159,7 +159,7 @@ def test_a_real_ale_run_resumed_twice_continues_the_same_way():
                              buffer_size=300, train_freq=4)
 
     def make():
-        return dqn_trainer.FrameDQNTrainer(cfg, lambda: make_env("Freeway", 1, 0), 0)
+        return dqn_trainer.FrameDQNTrainer(cfg, lambda: make_env("Freeway", 1), 0)
 
     part = make()
     part.run(until=150)

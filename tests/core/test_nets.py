@@ -182,7 +182,7 @@ def test_frame_dqn_alpha_follows_eq8_inside_the_atari_learner():
     cfg = atari_dqn_config(method="div-dqn-dis", total_steps=300, learning_starts=100,
                            buffer_size=300, train_freq=4)
     cfg = replace(cfg, div=replace(cfg.div, delta=1e9, alpha_init=1.0, alpha_max=1e6))
-    trainer = FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
+    trainer = FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1), 0)
     trainer.run()
     n = trainer.learner.updates
     assert n == 50  # steps 100, 104, ..., 296

@@ -25,7 +25,7 @@ def test_atari_vector_env_gets_the_recorded_conventions(monkeypatch):
             super().__init__(game, num_envs, **kwargs)
 
     monkeypatch.setattr(vector_env, "AtariVectorEnv", Spy)
-    env = atari.make_env("Freeway", 2, 0)
+    env = atari.make_env("Freeway", 2)
     spec = SECTION.env_spec("Freeway", SECTION.options())
     assert seen["game"] == "freeway" and seen["num_envs"] == 2
     assert seen["repeat_action_probability"] == spec["sticky_actions"] == 0.0
@@ -42,11 +42,12 @@ def test_atari_vector_env_gets_the_recorded_conventions(monkeypatch):
 
 
 def test_a_seeded_reset_forgets_what_came_before():
-    """The trainers reset their env with their own seed, so the sections' make_env skips its
-    own reset: that holds only if a seeded reset leaves the games as that seed makes them,
-    whether the env is fresh or has been reset and stepped before."""
+    """The trainers reset their env with their own seed, so make_env leaves it unreset: one
+    reset is enough only if a seeded reset leaves the games as that seed makes them, whether
+    the env is fresh or has been reset and stepped before."""
     fresh = atari.make_env("Freeway", 2)
-    used = atari.make_env("Freeway", 2, 0)
+    used = atari.make_env("Freeway", 2)
+    used.reset(seed=0)
     for _ in range(30):
         used.step(np.array([1, 2]))
     a, _ = fresh.reset(seed=7)
@@ -64,7 +65,8 @@ def test_a_seeded_reset_forgets_what_came_before():
 def test_a_freeway_game_lasts_its_fixed_time_at_frame_skip_4():
     """Freeway's game is 2 min 16 s (8,160-8,200 frames at 60 Hz): about 2,050 agent steps at
     frame skip 4, and a reward is a crossing (1 point, unclipped)."""
-    env = atari.make_env("Freeway", 1, 0)
+    env = atari.make_env("Freeway", 1)
+    env.reset(seed=0)
     steps, total = 0, 0.0
     while True:
         _, r, term, trunc, _ = env.step(np.array([1]))  # UP: crossings score

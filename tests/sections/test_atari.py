@@ -176,7 +176,7 @@ def test_every_method_trains_on_freeway(method, tmp_path):
 
 def test_div_a2c_freezes_priors_keeps_the_latest_five():
     cfg = a2c.A2CConfig(method="div-a2c-pro", total_steps=8 * 5 * 30, num_envs=8, prior_every=5)
-    trainer = a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
+    trainer = a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n), 0)
     trainer.run()
     priors = trainer.learner.priors.priors
     assert len(priors) == 5  # 30 updates, one prior every 5, the 5 most recent kept
@@ -220,7 +220,7 @@ def test_div_a2c_weights_priors_by_eq9_and_moves_alpha_by_eq8(monkeypatch, metho
 
     cfg = a2c.A2CConfig(method=method, total_steps=10**6, num_envs=4, prior_every=10**6)
     cfg = replace(cfg, div=replace(cfg.div, delta=delta))
-    trainer = a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
+    trainer = a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n), 0)
     for perf in (0.0, 5.0, 10.0):
         trainer.learner.priors.freeze(trainer.learner.model)
         trainer.learner.priors.priors[-1] = (trainer.learner.priors.priors[-1][0], perf)
@@ -254,7 +254,7 @@ def test_div_dqn_stores_the_acting_q_even_on_random_steps():
     network's Q at that state (up to the batch-1 kernel's rounding), not a placeholder."""
     cfg = atari_dqn_config(method="div-dqn-dis", total_steps=60, learning_starts=10_000,
                            eps_start=1.0, eps_final=1.0, buffer_size=100)
-    trainer = dqn_trainer.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
+    trainer = dqn_trainer.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1), 0)
     trainer.run()
     batch = trainer.replay.sample(np.random.default_rng(0), 16)
     with torch.no_grad():
@@ -265,7 +265,7 @@ def test_div_dqn_stores_the_acting_q_even_on_random_steps():
 
 def _a2c_trainer(**fields):
     cfg = a2c.A2CConfig(total_steps=10**6, num_envs=4, prior_every=10**6, **fields)
-    return a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
+    return a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n), 0)
 
 
 def test_prior_performance_reads_every_episode_that_finished_while_it_acted():
@@ -338,7 +338,7 @@ def test_div_a2c_update_pushes_the_policy_away_from_its_prior():
         cfg = a2c.A2CConfig(method="div-a2c-rea", total_steps=10**6, num_envs=4,
                             prior_every=10**6,
                             div=DiversityConfig(rule="fixed", alpha_init=alpha, clip_c=10.0))
-        trainer = a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
+        trainer = a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n), 0)
         learner = trainer.learner
         learner.priors.freeze(learner.model)
         prior = learner.priors.modules()[0]
@@ -378,7 +378,7 @@ def test_div_a2c_with_tied_priors_and_its_diagnostics(tie, active):
 def test_div_a2c_smoke_config_uses_priors_on_atari():
     cfg = atari_config("div-a2c-pro", "smoke")
     assert cfg.prior_every == 1 and atari_config("div-a2c-pro", "paper").prior_every == 100
-    trainer = a2c_trainer.A2CTrainer(cfg, lambda n: make_env("Freeway", n, 0), 0)
+    trainer = a2c_trainer.A2CTrainer(cfg, lambda n: make_env("Freeway", n), 0)
     trainer.run()
     assert len(trainer.learner.priors) == cfg.n_priors
     assert math.isfinite(trainer.learner.term.last_distance[0])
@@ -388,12 +388,12 @@ def test_div_a2c_smoke_config_uses_priors_on_atari():
 def _frame_dqn(seed: int) -> dqn_trainer.FrameDQNTrainer:
     cfg = atari_dqn_config(method="noisy-dqn", total_steps=400, learning_starts=100,
                              train_freq=4, buffer_size=400)
-    return dqn_trainer.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), seed)
+    return dqn_trainer.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1), seed)
 
 
 def _noisy_a2c(seed: int) -> a2c_trainer.A2CTrainer:
     cfg = a2c.A2CConfig(method="noisy-a2c", total_steps=8 * 5 * 10, num_envs=8)
-    return a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), seed)
+    return a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n), seed)
 
 
 @pytest.mark.parametrize("make", [_frame_dqn, _noisy_a2c])
@@ -427,7 +427,7 @@ def test_bf16_runs_the_training_passes_in_bfloat16():
 
     cfg = atari_dqn_config(method="dqn", total_steps=150, learning_starts=100, train_freq=1,
                            buffer_size=150, precision="bf16")
-    trainer = dqn_trainer.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
+    trainer = dqn_trainer.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1), 0)
     seen = layer_dtypes(trainer.learner.online)
     trainer.run(until=100)  # acting only: float32
     assert seen and set(seen) == {torch.float32}
@@ -435,7 +435,7 @@ def test_bf16_runs_the_training_passes_in_bfloat16():
     trainer.run()  # 50 updates, each with its training forward pass under autocast
     assert torch.bfloat16 in seen
     cfg = a2c.A2CConfig(method="a2c", total_steps=8 * 5 * 2, num_envs=8, precision="bf16")
-    trainer = a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
+    trainer = a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n), 0)
     seen = layer_dtypes(trainer.learner.model)
     trainer.run()
     assert torch.bfloat16 in seen
@@ -446,7 +446,7 @@ def test_bf16_trains_float32_weights_and_is_recorded():
     gradient and Adam's moments are float32; the precision is a field of config.json."""
     cfg = atari_dqn_config(method="dqn", total_steps=300, learning_starts=100, train_freq=1,
                              buffer_size=300, precision="bf16")
-    trainer = dqn_trainer.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
+    trainer = dqn_trainer.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1), 0)
     before = [p.detach().clone() for p in trainer.learner.online.parameters()]
     trainer.run()
     params = list(trainer.learner.online.parameters())

@@ -22,7 +22,7 @@ PRECISIONS_TO_LEARN = ["fp32", pytest.param("bf16", marks=pytest.mark.skipif(
 @pytest.mark.parametrize("precision", PRECISIONS_TO_LEARN)
 def test_a2c_learns_cartpole_through_the_atari_code_path(precision):
     cfg = a2c.A2CConfig(method="a2c", total_steps=60_000, num_envs=8, precision=precision)
-    trainer = a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n, 0), 0)
+    trainer = a2c_trainer.A2CTrainer(cfg, lambda n: make_env("CartPole-v1", n), 0)
     trainer.run()
     returns = [r["return"] for r in trainer.rows[0]]
     assert np.mean(returns[-20:]) > 150, returns[-20:]  # random play: about 22
@@ -35,7 +35,7 @@ def test_dqn_learns_cartpole_through_the_atari_code_path(precision):
     cfg = atari_dqn_config(method="dqn", total_steps=12_000, learning_starts=1_000, lr=1e-3,
                              train_freq=2, target_update=500, buffer_size=20_000, eps_final=0.02,
                              precision=precision)
-    trainer = dqn_trainer.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1, 0), 0)
+    trainer = dqn_trainer.FrameDQNTrainer(cfg, lambda: make_env("CartPole-v1", 1), 0)
     trainer.run()
     returns = [r["return"] for r in trainer.rows[0]]
     assert np.mean(returns[-20:]) > 120, returns[-20:]  # random play: about 22
