@@ -93,10 +93,13 @@ def main() -> None:
         print(f"{run}: progress {d['progress'][:16]} learner {str(d['learner_sha256'])[:16]}")
     if args.compare:
         other = json.loads(args.compare.read_text())
-        differ = [r for r in sorted(set(found) | set(other)) if found.get(r) != other.get(r)]
+        # only the runs made here are compared: --only may run a subset of the other's
+        differ = [r for r in sorted(found) if found[r] != other.get(r)]
         print(f"{len(found) - len(differ)} of {len(found)} runs identical to {args.compare}")
         for r in differ:
-            print(f"DIFFERS: {r}: {found.get(r)} vs {other.get(r)}")
+            print(f"DIFFERS: {r}: {found[r]} vs {other.get(r, 'not in it')}")
+        for r in sorted(set(other) - set(found)):
+            print(f"not run here: {r}")
         sys.exit(1 if differ else 0)
 
 
