@@ -4,7 +4,8 @@
 # per method) in two lanes, then the protocol's choice (`divrepro tune choose --section
 # mujoco`); STEP=tune-dis round 2b's grid for Div-DDPG (Dis), delta on D's measured scale
 # (REPRODUCE.md, "MuJoCo, round 2b"); STEP=sparse the evaluation on the sparse tasks (seeds
-# 0-9) and STEP=dense Fig. 5's dense panels at 1M steps (seeds 0-4), both once the round-2
+# 0-9) and STEP=dense Fig. 5's dense panels at 1M steps (seeds 0-4; STEP=humanoid its Humanoid
+# panel, each cell split across the two cores), both once the round-2
 # presets are in PRESETS["baselines"] of divrepro/sections/mujoco.py. Resumable: rerun to
 # continue.
 set -euo pipefail
@@ -56,9 +57,8 @@ case "$STEP" in
     # session); the lanes take the cells in turn and export each as it finishes.
     resume_from results/mujoco-r2 runs/mujoco-r2
     cells=()
-    # Humanoid last: its cells take about 2.5x a half-cheetah's (round 1's short runs), so
-    # they want a session to themselves from its start
-    for t in HalfCheetah Pusher Thrower Striker Humanoid; do
+    # Humanoid is STEP=humanoid, below: two of its cells do not fit in memory at once
+    for t in HalfCheetah Pusher Thrower Striker; do
       for m in ddpg-ou ddpg-param ddpg-div-dis ddpg-div-linear; do cells+=("$t:$m"); done
     done
     # (checkpoints every 100K steps, not 10K: a seed's checkpoint grows to about 200 MB, and
@@ -69,4 +69,20 @@ case "$STEP" in
                  --checkpoint-every 100000; ex; done; }
     # LANES="0" (or "1") runs one lane's cells only, beside other work on the other core
     run_lanes lane ;;
+  humanoid)
+    # Fig. 5 (a). A Humanoid seed's replay holds 2.9 GB at 1M steps (348-dim observations), so
+    # one cell of 5 seeds (14 GB) is what the 24 GiB machine holds, and two cells at once would
+    # not fit. So each cell is split across the cores instead: lane 0 trains seeds 0-2 and
+    # lane 1 seeds 3-4, method after method; at any time the lanes hold 5 seeds between them.
+    # A member equals its run alone (tests/core/test_members.py), so the split gives the bits
+    # one ensemble of 5 would. Humanoid's steps cost about 2.5x a half-cheetah's (round 1's
+    # short runs): each half of a cell wants a session to itself from its start.
+    resume_from results/mujoco-r2 runs/mujoco-r2
+    half() { local m seeds
+             if [ "$1" = 0 ]; then seeds=(--seed 0 --seed 1 --seed 2); else seeds=(--seed 3 --seed 4); fi
+             for m in ddpg-ou ddpg-param ddpg-div-dis ddpg-div-linear; do
+               mujoco --task Humanoid --method "$m" "${seeds[@]}" --checkpoint-every 100000; ex
+             done; }
+    run_lanes half ;;
+  *) echo "divrepro: STEP is tune, tune-dis, sparse, dense or humanoid, not \"$STEP\"" >&2; exit 2 ;;
 esac
