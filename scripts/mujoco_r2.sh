@@ -74,14 +74,18 @@ case "$STEP" in
     # one cell of 5 seeds (14 GB) is what the 24 GiB machine holds, and two cells at once would
     # not fit. So each cell is split across the cores instead: lane 0 trains seeds 0-2 and
     # lane 1 seeds 3-4, method after method; at any time the lanes hold 5 seeds between them.
-    # A member equals its run alone (tests/core/test_members.py), so the split gives the bits
-    # one ensemble of 5 would. Humanoid's steps cost about 2.5x a half-cheetah's (round 1's
-    # short runs): each half of a cell wants a session to itself from its start.
+    # Under portable numerics a member equals its run alone (tests/cli/test_cli.py), so the
+    # split gives the bits one ensemble of 5 would; natively it does not on every CPU (members
+    # 3-4 of a Humanoid ensemble parted from their solo runs on the AMD EPYC 25/1: MKL's native
+    # products round by alignment), hence --numerics portable for this panel. Humanoid's steps
+    # cost about 2.5x a half-cheetah's (round 1's short runs): each half of a cell wants a
+    # session to itself from its start.
     resume_from results/mujoco-r2 runs/mujoco-r2
     half() { local m seeds
              if [ "$1" = 0 ]; then seeds=(--seed 0 --seed 1 --seed 2); else seeds=(--seed 3 --seed 4); fi
              for m in ddpg-ou ddpg-param ddpg-div-dis ddpg-div-linear; do
-               mujoco --task Humanoid --method "$m" "${seeds[@]}" --checkpoint-every 100000; ex
+               divrepro --numerics portable mujoco --runs-dir runs/mujoco-r2 --task Humanoid \
+                 --method "$m" "${seeds[@]}" --checkpoint-every 100000; ex
              done; }
     run_lanes half ;;
   *) echo "divrepro: STEP is tune, tune-dis, sparse, dense or humanoid, not \"$STEP\"" >&2; exit 2 ;;

@@ -219,3 +219,27 @@ def test_timeouts_terminal_is_recorded_and_runs_apart(tmp_path):
     assert (terminal.reading, boot.reading) == ("scaled-terminal-round2", "scaled-round2")
     assert (terminal.spec["preset"], boot.spec["preset"]) == ("round2-scaled-terminal",
                                                                "round2-scaled")
+
+
+def test_under_portable_numerics_a_ddpg_member_equals_its_run_alone(tmp_path):
+    """Member 3 of a Pusher ensemble of 4 against seed 3 trained alone, both under
+    ``--numerics portable``. Natively they part from the first episode on some CPUs (the AMD
+    EPYC 25/1, 2026-12-22): MKL's native matrix products round by where a member's rows start
+    in memory; its reproducible path (MKL_CBWR) does not. STEP=humanoid of
+    scripts/mujoco_r2.sh splits a cell across processes on the strength of this."""
+    import json
+
+    import pandas as pd
+
+    def seed3(runs: Path, *seeds: str) -> tuple[str, pd.DataFrame]:
+        r = divrepro("--numerics", "portable", "mujoco", "--task", "Pusher", "--method",
+                     "ddpg-div-dis", *seeds, "--steps", "300", "--runs-dir", str(runs))
+        assert r.returncode == 0, r.stderr
+        d = runs / "mujoco" / "Pusher" / "ddpg-div-dis" / "seed-3"
+        return (json.loads((d / "result.json").read_text())["learner_sha256"],
+                pd.read_csv(d / "progress.csv").drop(columns="wall_time"))
+
+    (w_four, log_four), (w_alone, log_alone) = (seed3(tmp_path / "four", "--seeds", "4"),
+                                                seed3(tmp_path / "alone", "--seed", "3"))
+    pd.testing.assert_frame_equal(log_four, log_alone)
+    assert w_four == w_alone
