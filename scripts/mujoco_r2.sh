@@ -16,7 +16,8 @@ source scripts/lanes.sh
 STEP=${STEP:-tune}
 # a run exported by an earlier session (results/ is committed, runs/ is not) is finished:
 # copied back, it is skipped, so a step split across sessions resumes where the last one ended
-mujoco() { divrepro mujoco --runs-dir runs/mujoco-r2 "$@"; }
+# NUMERICS=portable before a call passes --numerics portable (the Humanoid panel)
+mujoco() { divrepro ${NUMERICS:+--numerics "$NUMERICS"} mujoco --runs-dir runs/mujoco-r2 "$@"; }
 # the lanes export as their pieces finish, one at a time (scripts/lanes.sh)
 ex() { export_runs runs/mujoco-r2 results/mujoco-r2; }
 case "$STEP" in
@@ -84,8 +85,8 @@ case "$STEP" in
     half() { local m seeds
              if [ "$1" = 0 ]; then seeds=(--seed 0 --seed 1 --seed 2); else seeds=(--seed 3 --seed 4); fi
              for m in ddpg-ou ddpg-param ddpg-div-dis ddpg-div-linear; do
-               divrepro --numerics portable mujoco --runs-dir runs/mujoco-r2 --task Humanoid \
-                 --method "$m" "${seeds[@]}" --checkpoint-every 100000; ex
+               NUMERICS=portable mujoco --task Humanoid --method "$m" "${seeds[@]}" \
+                 --checkpoint-every 100000; ex
              done; }
     run_lanes half ;;
   *) echo "divrepro: STEP is tune, tune-dis, sparse, dense or humanoid, not \"$STEP\"" >&2; exit 2 ;;
