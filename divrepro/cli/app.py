@@ -27,13 +27,12 @@ from divrepro.cli.common import (
 )
 from divrepro.cli.gap import gap
 from divrepro.cli.options import (
-    ACTIONS_HELP,
     ATARI_GAMES,
     ATARI_METHODS,
     GRID_CELLS,
     MUJOCO_METHODS,
+    MUJOCO_OPTIONS,
     MUJOCO_TASKS,
-    NETWORK_HELP,
     directory,
     named_cells,
     run_options,
@@ -162,15 +161,13 @@ def gridworld(
 @app.command()
 @run_options(3, 10_000)
 @named_cells("--task", MUJOCO_TASKS, MUJOCO_METHODS, device="auto")
-def mujoco(cells: SimpleNamespace, run: SimpleNamespace,
-           network: Annotated[str, typer.Option(help=NETWORK_HELP)] = "baselines",
-           actions: Annotated[str | None, typer.Option(help=ACTIONS_HELP,
-                                                       show_default=False)] = None) -> None:
+@MUJOCO_OPTIONS
+def mujoco(cells: SimpleNamespace, run: SimpleNamespace, section: SimpleNamespace) -> None:
     """Fig. 5: DDPG with OU noise, parameter noise and Div-DDPG on MuJoCo tasks (Sec. 4.4)."""
     from divrepro.sections.mujoco import MujocoOptions
 
     train_named("mujoco", "--task", cells, run, "Average return over the last ten episodes",
-                "{:.2f}", MujocoOptions(network=network, actions=actions))
+                "{:.2f}", MujocoOptions(**vars(section)))
 
 
 def train_named(section_name: str, flag: str, cells: SimpleNamespace, run: SimpleNamespace,

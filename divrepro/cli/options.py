@@ -125,6 +125,14 @@ ACTIONS_HELP = ("The learner's action space: unit (Baselines': actor, noise, rep
                 "Eq. 6's D in [-1, 1], the env gets the action times its bound) or env (the "
                 "env's own units, round 1's and round 2's first Pusher and Thrower cells). "
                 "[default: the network's: unit for baselines, env for round1]")
+# one declaration of the MuJoCo section's options for every command that builds its cells
+# (train, sweep, tune): the command receives them as ``section`` and passes them on as
+# ``MujocoOptions(**vars(section))``
+MUJOCO_OPTIONS = OptionGroup("section", (
+    ("network", Annotated[str, typer.Option(help=NETWORK_HELP)], "baselines"),
+    ("actions", Annotated[str | None, typer.Option(help=ACTIONS_HELP, show_default=False)],
+     None),
+))
 MUJOCO_METHODS = ("ddpg-ou, ddpg-param, ddpg-div-linear or ddpg-div-dis; repeatable. "
                   "[default: all four]")
 ATARI_GAMES = ("Freeway, Venture, MontezumaRevenge, Alien, Qbert, Frostbite, Enduro or "

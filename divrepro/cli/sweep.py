@@ -21,8 +21,8 @@ from divrepro.cli.options import (
     GRID_CELLS,
     LAUNCH,
     MUJOCO_METHODS,
+    MUJOCO_OPTIONS,
     MUJOCO_TASKS,
-    NETWORK_HELP,
     named_cells,
     run_options,
 )
@@ -70,15 +70,15 @@ def sweep_gridworld(cells: SimpleNamespace, run: SimpleNamespace,
 @LAUNCH
 @run_options(3, 10_000, runs_help=SHARED)
 @named_cells("--task", MUJOCO_TASKS, MUJOCO_METHODS, device="cpu")
+@MUJOCO_OPTIONS
 def sweep_mujoco(cells: SimpleNamespace, run: SimpleNamespace, launch: SimpleNamespace,
-                 network: Annotated[str, typer.Option(help=NETWORK_HELP)] = "baselines"
-                 ) -> None:
+                 section: SimpleNamespace) -> None:
     """Every (task, method) cell of Fig. 5 that exists: skipped, resumed or trained."""
     from divrepro.launch import section_tasks
     from divrepro.sections.mujoco import MujocoOptions
 
     check_sweep_args(launch, run.checkpoint_every)
-    opts = MujocoOptions(network=network)
+    opts = MujocoOptions(**vars(section))
     pairs, seed_list = named_selection("mujoco", "--task", cells, run, opts)
     run_sweep("mujoco", section_tasks("mujoco", pairs, seed_list, run.budget, run.steps,
                                       run.runs_dir.resolve(), run.checkpoint_every, cells.device,

@@ -20,8 +20,8 @@ from divrepro.cli.common import (
 from divrepro.cli.options import (
     GRID_CELLS,
     MUJOCO_METHODS,
+    MUJOCO_OPTIONS,
     MUJOCO_TASKS,
-    NETWORK_HELP,
     named_cells,
     run_options,
 )
@@ -80,9 +80,9 @@ def tune_gridworld(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = No
 @tune_app.command("mujoco")
 @run_options(3, 10_000, runs_help=RUNS_HELP)
 @named_cells("--task", MUJOCO_TASKS, MUJOCO_METHODS, device="cpu")
-def tune_mujoco(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = None,
-                setting: Setting = None,
-                network: Annotated[str, typer.Option(help=NETWORK_HELP)] = "baselines") -> None:
+@MUJOCO_OPTIONS
+def tune_mujoco(cells: SimpleNamespace, run: SimpleNamespace, section: SimpleNamespace,
+                grid: Grid = None, setting: Setting = None) -> None:
     """Every setting of a grid x tuning seeds per MuJoCo task, with sensitivity tables.
 
     Members differing only in the diversity settings, OU sigma or param_delta train as one
@@ -90,7 +90,7 @@ def tune_mujoco(cells: SimpleNamespace, run: SimpleNamespace, grid: Grid = None,
     from divrepro.sections.mujoco import SECTION, MujocoOptions
 
     knobs = _points(grid, setting)
-    opts = MujocoOptions(network=network)
+    opts = MujocoOptions(**vars(section))
     pairs, seeds = named_selection("mujoco", "--task", cells, _tuning_selection(run), opts,
                                    check=_grid_check(SECTION, knobs))
     names = list(dict.fromkeys(c for c, _ in pairs))

@@ -122,6 +122,19 @@ def test_bad_input_is_one_line_without_traceback(args, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.txt"]
 
 
+@pytest.mark.parametrize("command", [["mujoco"], ["sweep", "mujoco"], ["tune", "mujoco"]])
+def test_every_mujoco_command_takes_the_sections_options(command, tmp_path):
+    """--network and --actions are declared once (cli/options.py MUJOCO_OPTIONS) and reach
+    MujocoOptions from training, sweeping and tuning alike: its own refusal, not Typer's."""
+    from support import cli
+
+    # (a short budget, so that a command that let the value through ends soon, failing)
+    code, _, err = cli(*command, "--task", "Pusher", "--method", "ddpg-ou", "--seeds", "1",
+                       "--steps", "100", "--actions", "raw", "--network", "round1",
+                       cwd=tmp_path)
+    assert code == 2 and "unknown --actions 'raw'; choose from unit, env" in err, err
+
+
 def test_conflicting_config_is_refused_and_untouched(smoke_runs):
     d = smoke_runs / "gridworld" / "sparse-50" / "div-dqn" / "seed-0" / "progress.csv"
     before = d.read_bytes()

@@ -81,6 +81,18 @@ def test_tune_mujoco_batches_div_ddpg_settings_and_refuses_foreign_knobs(tmp_pat
     assert r.returncode == 2 and "ddpg-ou has no lr to tune" in r.stderr
 
 
+def test_tune_mujoco_records_the_action_space_it_was_given(tmp_path):
+    """Under --actions env a Pusher member's config reads the env's units (no agent.actions;
+    sections/mujoco.py), not the baselines network's default, unit."""
+    r = divrepro("tune", "mujoco", "--task", "Pusher", "--method", "ddpg-ou", "--grid",
+                 "ou_sigma=0.2", "--seeds", "1", "--steps", "200", "--actions", "env",
+                 "--runs-dir", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    [config] = (tmp_path / "tune" / "mujoco" / "Pusher" / "ddpg-ou").glob("*/seed-*/config.json")
+    run = json.loads(config.read_text())["run"]
+    assert run["network"] == "baselines" and "actions" not in run["agent"]
+
+
 def test_settings_are_alternatives_crossed_with_the_grid():
     """``--setting`` points (one value per knob) are not a product: each is crossed with the
     ``--grid`` product, the settings varying slowest; names are the setting directories'."""
