@@ -132,3 +132,20 @@ def test_bench_mujoco_runs_and_prints_a_table():
                            **__import__("os").environ, "COLUMNS": "200"})
     assert r.returncode == 0, r.stderr
     assert "divrepro ddpg-ou" in r.stdout and "steps/s" in r.stdout
+
+
+def test_striker_do_nothing_return_by_hand():
+    """Held still, the arm leaves the ball where it lies: each of the 100 steps scores about
+    -(3 d + 0.5 n), d the ball's distance to the goal and n to the cup at reset."""
+    from divrepro.envs.reference import episode_return, reference_returns
+
+    env = gym.make("divrepro/Striker-v0")
+    u = env.unwrapped
+    for seed in range(3):
+        env.reset(seed=seed)
+        ball = u._point("ball")
+        by_hand = -100 * (3 * u._goal_distance(ball) + 0.5 * np.linalg.norm(ball - u._point("tip")))
+        assert episode_return(env, seed, "zero", None) == pytest.approx(by_hand, rel=5e-3)
+    # uniform actions pay the control cost (0.1 |a|^2, E|a|^2 = 7 * 4/3 on +-2): about -93 more
+    zero, uniform = reference_returns(env, "zero", 5), reference_returns(env, "uniform", 5)
+    assert zero.shape == uniform.shape == (5,) and uniform.mean() < zero.mean() - 50
