@@ -211,11 +211,14 @@ def report(
     pages: Annotated[bool, typer.Option(
         help="Also write index.html and README.md (--no-pages: only tables/ and figures/).")
     ] = True,
+    references: Annotated[Path | None, typer.Option(
+        parser=directory, help="JSON of scripts/reference_returns.py: the do-nothing policy's "
+                               "mean return is drawn on the MuJoCo panels of its tasks.")] = None,
 ) -> None:
     """Tables and figures of every section found: Table 1, Figs. 2-5 layouts, final scores, IQM."""
     from divrepro.report.build import build_report
 
-    written = build_report(runs_dir or [Path("runs")], out, pages)
+    written = build_report(runs_dir or [Path("runs")], out, pages, references=references)
     where = f" (open {out / 'index.html'})" if pages else ""
     console.print(f"wrote {len(written)} files to {out}/{where}")
 

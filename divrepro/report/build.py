@@ -11,7 +11,7 @@ from divrepro.core.errors import UserError
 from divrepro.report import figures, scores
 from divrepro.report.claims import claim_frame, claims_markdown, readings, verdict_frame
 from divrepro.report.gap import write_gap_table
-from divrepro.report.load import find_runs, is_section_run, no_runs_error
+from divrepro.report.load import do_nothing_returns, find_runs, is_section_run, no_runs_error
 from divrepro.report.machines import machines_frame, machines_markdown
 from divrepro.report.page import page_html
 from divrepro.report.summary import summary_claims, summary_markdown
@@ -37,8 +37,11 @@ def per_reading(runs: list, frame: Callable[[list, str], pd.DataFrame]) -> pd.Da
 
 
 def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True,
-                 figures_too: bool = True) -> list[Path]:
+                 figures_too: bool = True, references: Path | None = None) -> list[Path]:
     """Read every finished run below ``runs_dir`` and write the report into ``out``.
+
+    ``references``: scripts/reference_returns.py's JSON; the do-nothing policy's mean return
+    is drawn on each MuJoCo return panel of its tasks.
 
     ``pages=False`` writes only ``tables/`` and ``figures/`` (how the committed copies at the
     repository's top level are regenerated without touching its README.md);
@@ -129,7 +132,8 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True,
                    + figures.diversity_evidence(part, figs_dir, suffix=suffix)
                    + figures.seed_success(part, figs_dir, suffix=suffix))
     if figures_too:
-        images += (figures.mujoco_curves(runs, figs_dir)
+        do_nothing = None if references is None else do_nothing_returns(references)
+        images += (figures.mujoco_curves(runs, figs_dir, do_nothing=do_nothing)
                    + figures.mujoco_curves(runs, figs_dir, y="on_back_share")
                    + figures.atari_curves(runs, figs_dir))
     written += images

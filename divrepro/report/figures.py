@@ -267,11 +267,13 @@ def mujoco_panels(runs: list[Run], y: str = "return"
     return groups
 
 
-def mujoco_curves(runs: list[Run], out_dir: Path, points: int = 100, y: str = "return"
-                  ) -> list[Path]:
+def mujoco_curves(runs: list[Run], out_dir: Path, points: int = 100, y: str = "return",
+                  do_nothing: dict[str, float] | None = None) -> list[Path]:
     """Fig. 5 layout: one panel per :func:`mujoco_panels` key, median and IQR over seeds of the
     last-10 return; with ``y`` = "on_back_share", the half-cheetah panels of the share of
-    steps on its back instead (envs/posture.py)."""
+    steps on its back instead (envs/posture.py). ``do_nothing``: task -> the do-nothing
+    policy's mean return (report.load.do_nothing_returns), drawn as a dotted line on the
+    return panels of those tasks, so that a curve below it reads as learning nothing."""
     groups = mujoco_panels(runs, y)
     if not groups:
         return []
@@ -279,6 +281,9 @@ def mujoco_curves(runs: list[Run], out_dir: Path, points: int = 100, y: str = "r
     fig, axes = panel_grid(len(panels), (4.5, 3.4))
     for ax, (task, budget, network) in zip(axes, panels):
         _median_iqr_panel(ax, groups[(task, budget, network)], DDPG_COLORS, points=points, y=y)
+        if y == "return" and do_nothing and task in do_nothing:
+            ax.axhline(do_nothing[task], color="0.4", linestyle=":", linewidth=1.2,
+                       label=f"do nothing ({do_nothing[task]:.1f})")
         net = "" if network == "round1" else f", {network} network"
         ax.set_title(f"{task}\n({budget:,} steps per seed{net})", fontsize=9)
         ax.set_xlabel("env steps")

@@ -499,3 +499,27 @@ def test_a_superseded_env_units_run_never_shares_a_cell_with_a_unit_one():
     assert net("Pusher", {}) == ENV_ACTIONS
     assert net("Pusher", {"actions": "unit"}) == "baselines"
     assert net("HalfCheetah", {}) == "baselines"
+
+
+def test_mujoco_return_panels_draw_the_do_nothing_line_of_their_task(tmp_path, monkeypatch):
+    """The reference JSON's do-nothing mean is a dotted line on its task's return panel only."""
+    import json
+
+    from divrepro.report import figures
+    from divrepro.report.load import do_nothing_returns
+
+    path = tmp_path / "returns.json"
+    path.write_text(json.dumps({"returns": {"Striker": {"zero": {"mean": -243.5},
+                                                        "uniform": {"mean": -353.7}}}}))
+    assert do_nothing_returns(path) == {"Striker": -243.5}
+    runs = [_ddpg_run(task, "ddpg-ou", 0, 1_000) for task in ("SparseReacher", "Striker")]
+    grids = []
+    real = figures.panel_grid
+    monkeypatch.setattr(figures, "panel_grid",
+                        lambda n, size: grids.append(real(n, size)) or grids[-1])
+    figures.mujoco_curves(runs, tmp_path, do_nothing=do_nothing_returns(path))
+    reacher, striker = grids[0][1]  # panels in sorted order: SparseReacher, Striker
+    dotted = [ln for ln in striker.get_lines() if ln.get_linestyle() == ":"]
+    assert len(dotted) == 1 and set(dotted[0].get_ydata()) == {-243.5}
+    assert dotted[0].get_label() == "do nothing (-243.5)"
+    assert not [ln for ln in reacher.get_lines() if ln.get_linestyle() == ":"]
