@@ -9,7 +9,6 @@ JSON file of the same figures.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import gymnasium as gym
@@ -17,7 +16,7 @@ import numpy as np
 
 import divrepro.envs  # noqa: F401  (registers divrepro/Thrower-v0 and divrepro/Striker-v0)
 from divrepro.core.numerics import record
-from divrepro.envs.reference import POLICIES, reference_returns
+from divrepro.envs.reference import POLICIES, reference_returns, write_references
 from divrepro.sections.mujoco import TASKS
 
 
@@ -40,9 +39,7 @@ def main() -> None:
                   f"0-{args.episodes - 1})")
         env.close()
     if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps({"returns": table, "numerics": record()}, indent=1)
-                            + "\n")
+        write_references(args.out, table, record())
 
 
 if __name__ == "__main__":

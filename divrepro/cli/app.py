@@ -34,6 +34,7 @@ from divrepro.cli.options import (
     MUJOCO_OPTIONS,
     MUJOCO_TASKS,
     directory,
+    existing_file,
     named_cells,
     run_options,
 )
@@ -212,7 +213,7 @@ def report(
         help="Also write index.html and README.md (--no-pages: only tables/ and figures/).")
     ] = True,
     references: Annotated[Path | None, typer.Option(
-        parser=directory, help="JSON of scripts/reference_returns.py: the do-nothing policy's "
+        parser=existing_file, help="JSON of scripts/reference_returns.py: the do-nothing policy's "
                                "mean return is drawn on the MuJoCo panels of its tasks.")] = None,
 ) -> None:
     """Tables and figures of every section found: Table 1, Figs. 2-5 layouts, final scores, IQM."""

@@ -25,6 +25,15 @@ def directory(value: str | Path) -> Path:
     return Path(value)
 
 
+def existing_file(value: str | Path) -> Path:
+    """A file option's parser: the path must name a file that exists."""
+    if not str(value).strip():
+        raise typer.BadParameter("an empty path names no file; give one")
+    if not Path(value).is_file():
+        raise typer.BadParameter(f"{value} is not a file")
+    return Path(value)
+
+
 Device = Annotated[str, typer.Option(
     help="Where the networks run: auto (CUDA if torch sees a GPU), cpu or cuda.")]
 

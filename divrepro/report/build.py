@@ -8,10 +8,11 @@ from pathlib import Path
 import pandas as pd
 
 from divrepro.core.errors import UserError
+from divrepro.envs.reference import do_nothing_returns
 from divrepro.report import figures, scores
 from divrepro.report.claims import claim_frame, claims_markdown, readings, verdict_frame
 from divrepro.report.gap import write_gap_table
-from divrepro.report.load import do_nothing_returns, find_runs, is_section_run, no_runs_error
+from divrepro.report.load import find_runs, is_section_run, no_runs_error
 from divrepro.report.machines import machines_frame, machines_markdown
 from divrepro.report.page import page_html
 from divrepro.report.summary import summary_claims, summary_markdown
@@ -47,6 +48,8 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True,
     repository's top level are regenerated without touching its README.md);
     ``figures_too=False`` leaves the figures out (the golden test of the tables).
     """
+    # read first: a bad file is refused before any run is read or any output written
+    do_nothing = None if references is None else do_nothing_returns(references)
     dirs = [Path(runs_dir)] if isinstance(runs_dir, (str, Path)) else [Path(d) for d in runs_dir]
     every = [run for d in dirs for run in find_runs(d, tuning=True)]
     runs = [r for r in every if is_section_run(r)]
@@ -132,7 +135,6 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True,
                    + figures.diversity_evidence(part, figs_dir, suffix=suffix)
                    + figures.seed_success(part, figs_dir, suffix=suffix))
     if figures_too:
-        do_nothing = None if references is None else do_nothing_returns(references)
         images += (figures.mujoco_curves(runs, figs_dir, do_nothing=do_nothing)
                    + figures.mujoco_curves(runs, figs_dir, y="on_back_share")
                    + figures.atari_curves(runs, figs_dir))

@@ -272,7 +272,7 @@ def mujoco_curves(runs: list[Run], out_dir: Path, points: int = 100, y: str = "r
     """Fig. 5 layout: one panel per :func:`mujoco_panels` key, median and IQR over seeds of the
     last-10 return; with ``y`` = "on_back_share", the half-cheetah panels of the share of
     steps on its back instead (envs/posture.py). ``do_nothing``: task -> the do-nothing
-    policy's mean return (report.load.do_nothing_returns), drawn as a dotted line on the
+    policy's mean return (envs.reference.do_nothing_returns), drawn as a dotted line on the
     return panels of those tasks, so that a curve below it reads as learning nothing."""
     groups = mujoco_panels(runs, y)
     if not groups:

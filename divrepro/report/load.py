@@ -206,12 +206,3 @@ def find_runs(runs_dir: Path, tuning: bool = False) -> list[Run]:
         raise no_runs_error(runs_dir)
     return runs
 
-
-def do_nothing_returns(path: Path) -> dict[str, float]:
-    """task -> the do-nothing policy's mean episode return, from the JSON that
-    ``scripts/reference_returns.py --out`` writes ({"returns": {task: {"zero": {"mean": ...}}}})."""
-    try:
-        table = json.loads(Path(path).read_text())["returns"]
-        return {task: float(row["zero"]["mean"]) for task, row in table.items()}
-    except (OSError, ValueError, KeyError, TypeError) as e:
-        raise UserError(f"--references {path}: not a reference_returns.py file ({e})") from e

@@ -108,6 +108,8 @@ def test_help_and_version():
     ["gridworld", "--runs-dir", "/proc/forbidden"],
     ["report", "--runs-dir", "does-not-exist"],
     ["report", "--runs-dir", "."],
+    ["report", "--references", "missing.json"],
+    ["report", "--references", ""],
 ])
 def test_bad_input_is_one_line_without_traceback(args, tmp_path):
     """In this process, through the entry point itself (sys.exit, stderr and all)."""
@@ -123,16 +125,19 @@ def test_bad_input_is_one_line_without_traceback(args, tmp_path):
 
 
 @pytest.mark.parametrize("command", [["mujoco"], ["sweep", "mujoco"], ["tune", "mujoco"]])
-def test_every_mujoco_command_takes_the_sections_options(command, tmp_path):
+@pytest.mark.parametrize("option, refusal", [
+    (["--actions", "raw", "--network", "round1"], "unknown --actions 'raw'; choose from"),
+    (["--network", "bogus"], "unknown --network 'bogus'"),
+])
+def test_every_mujoco_command_takes_the_sections_options(command, option, refusal, tmp_path):
     """--network and --actions are declared once (cli/options.py MUJOCO_OPTIONS) and reach
     MujocoOptions from training, sweeping and tuning alike: its own refusal, not Typer's."""
     from support import cli
 
     # (a short budget, so that a command that let the value through ends soon, failing)
     code, _, err = cli(*command, "--task", "Pusher", "--method", "ddpg-ou", "--seeds", "1",
-                       "--steps", "100", "--actions", "raw", "--network", "round1",
-                       cwd=tmp_path)
-    assert code == 2 and "unknown --actions 'raw'; choose from unit, env" in err, err
+                       "--steps", "100", *option, cwd=tmp_path)
+    assert code == 2 and refusal in err, err
 
 
 def test_conflicting_config_is_refused_and_untouched(smoke_runs):

@@ -136,7 +136,8 @@ def test_bench_mujoco_runs_and_prints_a_table():
 
 def test_striker_do_nothing_return_by_hand():
     """Held still, the arm leaves the ball where it lies: each of the 100 steps scores about
-    -(3 d + 0.5 n), d the ball's distance to the goal and n to the cup at reset."""
+    -(3 d + 0.5 n), d the ball's distance to the goal and n its distance to the arm's tip
+    (the cup) at reset."""
     from divrepro.envs.reference import episode_return, reference_returns
 
     env = gym.make("divrepro/Striker-v0")

@@ -505,8 +505,8 @@ def test_mujoco_return_panels_draw_the_do_nothing_line_of_their_task(tmp_path, m
     """The reference JSON's do-nothing mean is a dotted line on its task's return panel only."""
     import json
 
+    from divrepro.envs.reference import do_nothing_returns
     from divrepro.report import figures
-    from divrepro.report.load import do_nothing_returns
 
     path = tmp_path / "returns.json"
     path.write_text(json.dumps({"returns": {"Striker": {"zero": {"mean": -243.5},
@@ -523,3 +523,16 @@ def test_mujoco_return_panels_draw_the_do_nothing_line_of_their_task(tmp_path, m
     assert len(dotted) == 1 and set(dotted[0].get_ydata()) == {-243.5}
     assert dotted[0].get_label() == "do nothing (-243.5)"
     assert not [ln for ln in reacher.get_lines() if ln.get_linestyle() == ":"]
+
+
+@pytest.mark.parametrize("text", ["{", '{"returns": []}', '{"returns": {}}',
+                                  '{"returns": {"Striker": {"uniform": {"mean": 1}}}}'])
+def test_a_bad_reference_file_is_refused_before_anything_is_written(text, tmp_path):
+    from divrepro.core.errors import UserError
+    from divrepro.report.build import build_report
+
+    bad = tmp_path / "returns.json"
+    bad.write_text(text)
+    with pytest.raises(UserError, match="--references"):
+        build_report(tmp_path / "no-runs", tmp_path / "out", references=bad)
+    assert not (tmp_path / "out").exists()
