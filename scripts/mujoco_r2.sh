@@ -81,12 +81,16 @@ case "$STEP" in
     # products round by alignment), hence --numerics portable for this panel. Humanoid's steps
     # cost about 2.5x a half-cheetah's (round 1's short runs): each half of a cell wants a
     # session to itself from its start.
+    # No checkpoint within a run (--checkpoint-every 1000000): writing one materialises every
+    # seed's whole 1M-row replay and copies it (a 2-seed process went from 0.4 to 12.6 GB at
+    # its first checkpoint, and the two halves were killed for memory at 100K steps on
+    # 2026-12-22); runs/ does not outlive a session anyway. Ctrl-C still writes one.
     resume_from results/mujoco-r2 runs/mujoco-r2
     half() { local m seeds
              if [ "$1" = 0 ]; then seeds=(--seed 0 --seed 1 --seed 2); else seeds=(--seed 3 --seed 4); fi
              for m in ddpg-ou ddpg-param ddpg-div-dis ddpg-div-linear; do
                NUMERICS=portable mujoco --task Humanoid --method "$m" "${seeds[@]}" \
-                 --checkpoint-every 100000; ex
+                 --checkpoint-every 1000000; ex
              done; }
     run_lanes half ;;
   *) echo "divrepro: STEP is tune, tune-dis, sparse, dense or humanoid, not \"$STEP\"" >&2; exit 2 ;;
