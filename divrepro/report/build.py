@@ -42,7 +42,8 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True,
     """Read every finished run below ``runs_dir`` and write the report into ``out``.
 
     ``references``: scripts/reference_returns.py's JSON; the do-nothing policy's mean return
-    is drawn on each MuJoCo return panel of its tasks.
+    is drawn on each MuJoCo return panel of its tasks, and each dense claim counts the seeds
+    a side that end above it.
 
     ``pages=False`` writes only ``tables/`` and ``figures/`` (how the committed copies at the
     repository's top level are regenerated without touching its README.md);
@@ -140,7 +141,7 @@ def build_report(runs_dir: Path | list[Path], out: Path, pages: bool = True,
                    + figures.atari_curves(runs, figs_dir))
     written += images
 
-    summary = summary_claims(runs)
+    summary = summary_claims(runs, do_nothing)
     claims_summary = summary_markdown(summary)
     for name, text in (("summary.md", "# The paper's claims and our verdicts\n\n"
                         + claims_summary),

@@ -188,12 +188,14 @@ def mujoco_claims(runs: list[Run]) -> list[Claim]:
     return out
 
 
-def mujoco_dense_claims(runs: list[Run]) -> list[Claim]:
+def mujoco_dense_claims(runs: list[Run], do_nothing: dict[str, float] | None = None
+                        ) -> list[Claim]:
     """Fig. 5's dense panels at the paper's 1M steps, per DDPG network: each Div-DDPG variant
     against each baseline on each task, "ends with higher rewards" read as each seed's mean
     return over its last ten episodes, Div minus baseline (bootstrap CI and permutation p of
     the one stratum; REPRODUCE.md, "MuJoCo, round 2", Evaluation). Not a test from an inactive
-    Div cell; beside it the flags and the behaviour the paper describes on the task."""
+    Div cell; beside it the flags, the behaviour the paper describes on the task and, given
+    ``do_nothing``, how many seeds a side end above the do-nothing policy's mean return."""
     cells = _mujoco_cells(runs, {t: MUJOCO_DENSE_STEPS for t in MUJOCO_DENSE_TASKS})
     out = []
     for network in sorted({k[0] for k in cells}):
@@ -206,7 +208,9 @@ def mujoco_dense_claims(runs: list[Run]) -> list[Claim]:
                     div_runs, base_runs = cells[(network, task, div)], cells[(network, task, base)]
                     active, note = _div_cell_evidence(div_runs)
                     evidence = ("active share " + note
-                                + _behaviour(task, div_label, div_runs, base_label, base_runs))
+                                + _behaviour(task, div_label, div_runs, base_label, base_runs)
+                                + _above_do_nothing(task, do_nothing, div_label, div_runs,
+                                                    base_label, base_runs))
                     strata = [(_last_ten_returns(div_runs), _last_ten_returns(base_runs))]
                     out.append(pooled_claim(
                         "mujoco", f"{div_label} ends with a higher return than {base_label} on "
@@ -238,6 +242,22 @@ def _div_cell_evidence(div_runs: list[Run]) -> tuple[bool | None, str]:
                        [r.cap_share for r in div_runs])
     return active, (_activity_note(div_runs, share, active)
                     + "".join(f"; flagged: {f}" for f in flags))
+
+
+def _above_do_nothing(task: str, do_nothing: dict[str, float] | None, div_label: str,
+                      div_runs: list[Run], base_label: str, base_runs: list[Run]) -> str:
+    """"; do nothing scores R: seeds above it, Div k of n, baseline k of n", or "" where the
+    task has no reference: a verdict between two sides that both end below it ranks policies
+    that learnt nothing (REPRODUCE.md, "What doing nothing scores")."""
+    if not do_nothing or task not in do_nothing:
+        return ""
+    ref = do_nothing[task]
+
+    def above(rs: list[Run]) -> str:
+        return f"{int((_last_ten_returns(rs) > ref).sum())} of {len(rs)}"
+
+    return (f"; do nothing scores {ref:.1f}: seeds above it, {div_label} {above(div_runs)}, "
+            f"{base_label} {above(base_runs)}")
 
 
 def _last_ten_returns(runs: list[Run]) -> np.ndarray:
@@ -372,9 +392,11 @@ def scoring_share(run: Run, budget: int) -> float:
     return float((early["return"] > 0).mean()) if len(early) else float("nan")
 
 
-def summary_claims(runs: list[Run]) -> list[Claim]:
-    return (gridworld_claims(runs) + mujoco_claims(runs) + mujoco_dense_claims(runs)
-            + atari_claims(runs))
+def summary_claims(runs: list[Run], do_nothing: dict[str, float] | None = None) -> list[Claim]:
+    """Every section's claims; ``do_nothing`` (task -> the do-nothing policy's mean return,
+    envs/reference.py) puts each dense panel's seeds above it beside the verdict."""
+    return (gridworld_claims(runs) + mujoco_claims(runs)
+            + mujoco_dense_claims(runs, do_nothing) + atari_claims(runs))
 
 
 def summary_markdown(claims: list[Claim]) -> str:

@@ -484,6 +484,13 @@ def test_dense_panel_claims_read_last_ten_returns_per_task_and_set_inactive_cell
                  "Humanoid (last ten episodes)"]
     assert hum.verdict.startswith("undecided") and hum.seeds == "4 per cell"
     assert "Div-DDPG (Linear) 300 / 1.20, DDPG with OU noise 60 / 0.90" in hum.evidence
+    assert "do nothing" not in lin.evidence  # no reference given
+    # with the do-nothing policy's return (1002.5 on HalfCheetah), the seeds above it per side
+    ref = {c.claim: c for c in mujoco_dense_claims(runs, {"HalfCheetah": 1002.5})}
+    assert ref[lin.claim].evidence.endswith(
+        "; do nothing scores 1002.5: seeds above it, Div-DDPG (Linear) 5 of 5, "
+        "DDPG with OU noise 2 of 5")
+    assert "do nothing" not in ref[hum.claim].evidence  # no reference for Humanoid
 
 
 def test_a_superseded_env_units_run_never_shares_a_cell_with_a_unit_one():

@@ -20,12 +20,22 @@ def regeneration_dirs() -> list[Path]:
     return [Path(d) for d in re.findall(r"--runs-dir (\S+)", block)]
 
 
+def regeneration_references() -> Path:
+    """The --references argument of that command."""
+    text = (ROOT / "REPRODUCE.md").read_text()
+    block = text[text.index("Every committed table and figure is regenerated"):]
+    block = block[block.index("```bash"):block.index("```", block.index("```bash") + 7)]
+    [path] = re.findall(r"--references (\S+)", block)
+    return Path(path)
+
+
 def test_report_over_the_committed_results_rebuilds_the_committed_tables(tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)  # the command runs from the repository's root (machines.md)
     dirs = regeneration_dirs()
     assert len(dirs) >= 7 and all(d.is_dir() for d in dirs)
     assert any(p.suffix == ".gz" for p in dirs[0].rglob("progress.csv.gz"))
-    written = build_report(dirs, tmp_path, pages=False, figures_too=False)
+    written = build_report(dirs, tmp_path, pages=False, figures_too=False,
+                           references=regeneration_references())
     tables = sorted(p.name for p in written if p.parent.name == "tables")
     committed = sorted(p.name for p in (ROOT / "tables").iterdir())
     assert tables == committed
