@@ -214,7 +214,8 @@ def report(
     ] = True,
     references: Annotated[Path | None, typer.Option(
         parser=existing_file, help="JSON of scripts/reference_returns.py: the do-nothing policy's "
-                               "mean return is drawn on the MuJoCo panels of its tasks.")] = None,
+                               "mean return is drawn on the MuJoCo panels of its tasks and "
+                               "each dense claim counts the seeds above it.")] = None,
 ) -> None:
     """Tables and figures of every section found: Table 1, Figs. 2-5 layouts, final scores, IQM."""
     from divrepro.report.build import build_report

@@ -205,4 +205,3 @@ def find_runs(runs_dir: Path, tuning: bool = False) -> list[Run]:
     if not runs:
         raise no_runs_error(runs_dir)
     return runs
-

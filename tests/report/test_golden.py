@@ -12,20 +12,21 @@ from divrepro.report.build import build_report
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def regeneration_dirs() -> list[Path]:
-    """The --runs-dir arguments of the command at the top of REPRODUCE.md."""
+def regeneration_command() -> str:
+    """The bash block of the command at the top of REPRODUCE.md."""
     text = (ROOT / "REPRODUCE.md").read_text()
     block = text[text.index("Every committed table and figure is regenerated"):]
-    block = block[block.index("```bash"):block.index("```", block.index("```bash") + 7)]
-    return [Path(d) for d in re.findall(r"--runs-dir (\S+)", block)]
+    return block[block.index("```bash"):block.index("```", block.index("```bash") + 7)]
+
+
+def regeneration_dirs() -> list[Path]:
+    """The --runs-dir arguments of that command."""
+    return [Path(d) for d in re.findall(r"--runs-dir (\S+)", regeneration_command())]
 
 
 def regeneration_references() -> Path:
     """The --references argument of that command."""
-    text = (ROOT / "REPRODUCE.md").read_text()
-    block = text[text.index("Every committed table and figure is regenerated"):]
-    block = block[block.index("```bash"):block.index("```", block.index("```bash") + 7)]
-    [path] = re.findall(r"--references (\S+)", block)
+    [path] = re.findall(r"--references (\S+)", regeneration_command())
     return Path(path)
 
 
