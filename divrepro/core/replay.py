@@ -80,11 +80,14 @@ class EnsembleReplay:
         return out
 
     def state(self) -> dict[str, Any]:
+        """The pointer, the fill level and views of the filled rows, (E, size, ...): rows past
+        ``size`` have never been written, and a checkpoint of a 1M-row replay early in a run
+        would otherwise hold every row."""
         return {"ptr": self.ptr, "size": self.size,
-                **{k: getattr(self, k) for k in self.FIELDS}}
+                **{k: getattr(self, k)[:, : self.size] for k in self.FIELDS}}
 
     def load_state(self, state: dict[str, Any]) -> None:
         for key, value in state.items():
             if isinstance(value, np.ndarray):
-                getattr(self, key)[...] = value
+                getattr(self, key)[:, : value.shape[1]] = value
         self.ptr, self.size = int(state["ptr"]), int(state["size"])

@@ -18,10 +18,11 @@ import os
 import platform
 import subprocess
 import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import numpy as np
 
@@ -60,14 +61,15 @@ def file_mode() -> int:
     return 0o666 & ~mask
 
 
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write via a temp file and a rename, so a reader never sees half a file. mkstemp makes
-    the temp file 0600; it gets the umask's mode, so a group sharing the runs can read them."""
+def atomic_write_stream(path: Path, write: Callable[[BinaryIO], None]) -> None:
+    """Call ``write(f)`` on a temp file and rename it to ``path``, so a reader never sees
+    half a file. mkstemp makes the temp file 0600; it gets the umask's mode, so a group
+    sharing the runs can read them."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
+        with os.fdopen(fd, "w+b") as f:
+            write(f)
             f.flush()
             os.fsync(f.fileno())
             os.fchmod(f.fileno(), file_mode())
@@ -75,6 +77,10 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    atomic_write_stream(path, lambda f: f.write(data))
 
 
 def atomic_write_text(path: Path, text: str) -> None:

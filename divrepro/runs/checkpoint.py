@@ -4,8 +4,16 @@ A trainer's state is ``{"shared": ..., "per_seed": ...}`` where every per-seed l
 seeds on its first axis. :func:`split` cuts it into one state per seed and :func:`merge` glues
 seed states back together, so a batched run's checkpoint lives in each seed's own directory.
 
-File layout: ``MAGIC`` + sha256(payload) + payload (``torch.save`` bytes). A truncated or
-corrupt file fails the checksum and is reported; the previous checkpoint is used instead.
+File layout: ``MAGIC`` + the step (8 bytes, little-endian) + sha256(step bytes + payload) +
+payload (``torch.save`` bytes). A truncated or corrupt file fails the checksum and is
+reported; the previous checkpoint is used instead. The step in the header lets a resume pick
+the one file per seed it needs before reading any payload.
+
+Memory: a checkpoint streams to its file. Numpy leaves are saved as the tensors that share
+their memory, because torch.save writes a tensor's bytes straight from it but pickles a numpy
+array through copies of it (a Humanoid replay is 2.9 GB a seed at 1M steps; writing it
+through ``io.BytesIO`` peaked at about 8x the filled replay, ``scripts/checkpoint_memory.py``).
+Files of the first layout (``MAGIC_V1``: no step, payload with pickled arrays) still load.
 """
 
 from __future__ import annotations
@@ -14,14 +22,15 @@ import hashlib
 import io
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 import torch
 
-from divrepro.runs import atomic_write_bytes
+from divrepro.runs import atomic_write_stream
 
-MAGIC = b"DIVREPRO-CKPT-1\n"
+MAGIC, MAGIC_V1 = b"DIVREPRO-CKPT-2\n", b"DIVREPRO-CKPT-1\n"
+_HEAD = len(MAGIC) + 8 + 32  # magic, step, digest
 CURRENT, PREVIOUS = "checkpoint.pt", "checkpoint.prev.pt"
 
 
@@ -32,13 +41,14 @@ def _map_leaves(tree: Any, fn: Callable[[Any], Any]) -> Any:
 
 
 def split(state: dict[str, Any], k: int) -> dict[str, Any]:
-    """The state of seed index ``k`` alone (its per-seed leaves sliced to length 1)."""
+    """The state of seed index ``k`` alone (its per-seed leaves sliced to length 1). Numpy
+    leaves are views into ``state``: save the result before the trainer steps again."""
 
     def take(leaf: Any) -> Any:
         if isinstance(leaf, torch.Tensor):
             return leaf[k : k + 1].clone()
-        if isinstance(leaf, np.ndarray):
-            return leaf[k : k + 1].copy()
+        if isinstance(leaf, np.ndarray):  # a view: a replay is too big to copy (saved at once)
+            return leaf[k : k + 1]
         if isinstance(leaf, list) and leaf and isinstance(leaf[0], torch.Tensor):
             return [t[k : k + 1].clone() for t in leaf]  # e.g. Adam moments, one per parameter
         if isinstance(leaf, list):
@@ -107,17 +117,127 @@ def tensor_digest(per_seed: dict[str, Any], k: int) -> str:
     return h.hexdigest()
 
 
-def encode(state: dict[str, Any]) -> bytes:
-    buf = io.BytesIO()
-    torch.save(state, buf)
-    payload = buf.getvalue()
-    return MAGIC + hashlib.sha256(payload).digest() + payload
+class _Array:
+    """A numpy array inside a saved state, held as the tensor that shares its memory."""
+
+    def __init__(self, tensor: torch.Tensor) -> None:
+        self.tensor = tensor
 
 
-def decode(data: bytes) -> dict[str, Any]:
-    """Raise ValueError unless ``data`` is a whole, uncorrupted checkpoint."""
-    head = len(MAGIC)
-    if not data.startswith(MAGIC) or len(data) < head + 32:
+def _pack(tree: Any) -> Any:
+    """Numpy arrays (in dicts, lists and tuples) as :class:`_Array`; the rest as it is."""
+    if isinstance(tree, dict):
+        return {k: _pack(v) for k, v in tree.items()}
+    if type(tree) in (list, tuple):  # plain ones: a named tuple is kept whole
+        return type(tree)(_pack(v) for v in tree)
+    if isinstance(tree, np.ndarray) and tree.dtype.kind in "biufc":
+        arr = tree if tree.flags.c_contiguous and tree.flags.writeable else tree.copy()
+        return _Array(torch.from_numpy(arr))
+    return tree
+
+
+def _unpack(tree: Any) -> Any:
+    if isinstance(tree, dict):
+        return {k: _unpack(v) for k, v in tree.items()}
+    if type(tree) in (list, tuple):  # plain ones: a named tuple is kept whole
+        return type(tree)(_unpack(v) for v in tree)
+    return tree.tensor.numpy() if isinstance(tree, _Array) else tree
+
+
+class _Hashing:
+    """A write-only file that hashes what passes through it (torch.save's buffer)."""
+
+    def __init__(self, f: IO[bytes], h: Any) -> None:
+        self.f, self.h = f, h
+
+    def write(self, data: Any) -> int:
+        self.h.update(data)
+        return self.f.write(data)
+
+    def flush(self) -> None:
+        self.f.flush()
+
+
+class _Window(io.RawIOBase):
+    """The part of a seekable file from ``start`` on, as a file of its own (torch.load's)."""
+
+    def __init__(self, f: IO[bytes], start: int) -> None:
+        self.f, self.start = f, start
+
+    def readable(self) -> bool:
+        return True
+
+    def seekable(self) -> bool:
+        return True
+
+    def readinto(self, b: Any) -> int:
+        return self.f.readinto(b)
+
+    def seek(self, pos: int, whence: int = io.SEEK_SET) -> int:
+        if whence == io.SEEK_SET:
+            pos += self.start
+        return self.f.seek(pos, whence) - self.start
+
+    def tell(self) -> int:
+        return self.f.tell() - self.start
+
+
+def write(f: IO[bytes], state: dict[str, Any]) -> None:
+    """Write ``state`` to the seekable ``f`` in the file layout, streaming (no copy of it)."""
+    step = int(state["shared"]["step"]).to_bytes(8, "little")
+    start = f.tell()
+    f.write(MAGIC + step + bytes(32))  # the digest goes in once the payload is written
+    h = hashlib.sha256(step)
+    torch.save(_pack(state), _Hashing(f, h))
+    end = f.tell()
+    f.seek(start + len(MAGIC) + 8)
+    f.write(h.digest())
+    f.seek(end)
+
+
+def header_step(f: IO[bytes]) -> int | None:
+    """The step a checkpoint file says it holds, from its header alone; None for the first
+    layout's files (whose step is inside the payload). Raise ValueError on a bad header."""
+    head = f.read(_HEAD)
+    if head.startswith(MAGIC_V1):
+        return None
+    if not head.startswith(MAGIC) or len(head) < _HEAD:
+        raise ValueError("not a divrepro checkpoint (bad header or truncated)")
+    return int.from_bytes(head[len(MAGIC) : len(MAGIC) + 8], "little")
+
+
+def _verify(f: IO[bytes], start: int) -> int:
+    """The step of the checkpoint at ``start`` of ``f`` once its checksum holds (ValueError
+    if not); it hashes the payload in chunks, holding none of it."""
+    f.seek(start + len(MAGIC))
+    step, digest = f.read(8), f.read(32)
+    h = hashlib.sha256(step)
+    while chunk := f.read(1 << 22):
+        h.update(chunk)
+    if h.digest() != digest:
+        raise ValueError("checksum mismatch (truncated or corrupt)")
+    return int.from_bytes(step, "little")
+
+
+def _payload(f: IO[bytes], start: int) -> dict[str, Any]:
+    f.seek(start + _HEAD)
+    state = torch.load(_Window(f, start + _HEAD), weights_only=False, map_location="cpu")
+    return _unpack(state)
+
+
+def read(f: IO[bytes]) -> dict[str, Any]:
+    """Raise ValueError unless the seekable ``f`` holds a whole, uncorrupted checkpoint."""
+    start = f.tell()
+    if header_step(f) is None:
+        f.seek(start)
+        return _decode_v1(f.read())
+    _verify(f, start)
+    return _payload(f, start)
+
+
+def _decode_v1(data: bytes) -> dict[str, Any]:
+    head = len(MAGIC_V1)
+    if len(data) < head + 32:
         raise ValueError("not a divrepro checkpoint (bad header or truncated)")
     digest, payload = data[head : head + 32], data[head + 32 :]
     if hashlib.sha256(payload).digest() != digest:
@@ -125,40 +245,63 @@ def decode(data: bytes) -> dict[str, Any]:
     return torch.load(io.BytesIO(payload), weights_only=False, map_location="cpu")
 
 
+def encode(state: dict[str, Any]) -> bytes:
+    """The file's bytes, in memory (small states and tests; :func:`save` streams)."""
+    buf = io.BytesIO()
+    write(buf, state)
+    return buf.getvalue()
+
+
+def decode(data: bytes) -> dict[str, Any]:
+    """Raise ValueError unless ``data`` is a whole, uncorrupted checkpoint."""
+    return read(io.BytesIO(data))
+
+
 def save(run_dir: Path, state: dict[str, Any]) -> None:
     """Write ``state`` as the current checkpoint; the old current becomes the previous."""
     current = Path(run_dir) / CURRENT
     if current.exists():
         current.replace(Path(run_dir) / PREVIOUS)
-    atomic_write_bytes(current, encode(state))
+    atomic_write_stream(current, lambda f: write(f, state))
 
 
-def load_candidates(run_dir: Path, warn: Callable[[str], None]) -> list[dict[str, Any]]:
-    """Valid checkpoints of one seed, newest first; corrupt files are reported and skipped."""
-    out = []
+def _usable(run_dir: Path, warn: Callable[[str], None]) -> dict[int, Callable[[], Any]]:
+    """Step -> loader of each whole checkpoint of one seed, checked without loading it (the
+    first layout's files excepted); corrupt files are reported and skipped."""
+    out: dict[int, Callable[[], Any]] = {}
     for name in (CURRENT, PREVIOUS):
         path = Path(run_dir) / name
         if not path.exists():
             continue
         try:
-            out.append(decode(path.read_bytes()))
+            with path.open("rb") as f:
+                if header_step(f) is None:
+                    f.seek(0)
+                    state = _decode_v1(f.read())
+                    out.setdefault(state["shared"]["step"], lambda s=state: s)
+                else:
+                    out.setdefault(_verify(f, 0), lambda p=path: _load(p))
         except Exception as err:  # noqa: BLE001 - any failure to read means unusable
             warn(f"checkpoint {path} is unusable ({err}); falling back")
-    return sorted(out, key=lambda s: -s["shared"]["step"])
+    return out
+
+
+def _load(path: Path) -> dict[str, Any]:
+    with path.open("rb") as f:
+        return _payload(f, 0)
 
 
 def latest_common(
     run_dirs: list[Path], warn: Callable[[str], None]
 ) -> dict[str, Any] | None:
-    """The merged state at the newest step that every seed has a valid checkpoint for."""
-    per_seed = [load_candidates(d, warn) for d in run_dirs]
-    if not all(per_seed):
-        return None
-    common = set.intersection(*({s["shared"]["step"] for s in c} for c in per_seed))
+    """The merged state at the newest step that every seed has a valid checkpoint for. Only
+    the files of that step are loaded: a replay-sized checkpoint is read once."""
+    per_seed = [_usable(d, warn) for d in run_dirs]
+    common = set.intersection(*(set(c) for c in per_seed)) if per_seed else set()
     if not common:
         return None
     step = max(common)
-    return merge([next(s for s in c if s["shared"]["step"] == step) for c in per_seed])
+    return merge([c[step]() for c in per_seed])
 
 
 def remove(run_dir: Path) -> None:

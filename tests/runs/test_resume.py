@@ -165,20 +165,20 @@ def test_a_full_disk_is_one_line_and_the_previous_checkpoint_resumes(tmp_path, m
     from divrepro.runs import checkpoint as ckpt
 
     runs, ref = tmp_path / "runs", tmp_path / "ref"
-    real, calls = ckpt.atomic_write_bytes, []
+    real, calls = ckpt.atomic_write_stream, []
 
-    def full_after_two(path, data):
+    def full_after_two(path, write):
         calls.append(path)
         if len(calls) > 2:  # step 300 saved (both seeds), step 600 finds the disk full
             raise OSError(errno.ENOSPC, "No space left on device")
-        real(path, data)
+        real(path, write)
 
-    monkeypatch.setattr(ckpt, "atomic_write_bytes", full_after_two)
+    monkeypatch.setattr(ckpt, "atomic_write_stream", full_after_two)
     with pytest.raises(UserError, match=r"seed-0: cannot write the checkpoint of step 600 "
                        r"\(No space left on device\); its checkpoint of step 300"):
         run_cell(runs, "sparse", 8, "dqn", [0, 1], "smoke", steps=1_500, checkpoint_every=300,
                  log=lambda m: None)
-    monkeypatch.setattr(ckpt, "atomic_write_bytes", real)
+    monkeypatch.setattr(ckpt, "atomic_write_stream", real)
     run_cell(runs, "sparse", 8, "dqn", [0, 1], "smoke", steps=1_500, checkpoint_every=300,
              log=lambda m: None)
     run_cell(ref, "sparse", 8, "dqn", [0, 1], "smoke", steps=1_500, log=lambda m: None)
