@@ -27,3 +27,16 @@ def test_checkpoint_overhead_bench_runs(capsys, monkeypatch):
     checkpoint_overhead.main()
     out = capsys.readouterr().out
     assert "no checkpoints" in out and "every 200" in out and "every 1000" in out
+
+
+def test_checkpoint_memory_bench_saves_and_loads(capsys):
+    import json
+
+    from divrepro.bench import checkpoint_memory
+
+    checkpoint_memory.main(["--task", "HalfCheetah", "--seeds", "1", "--rows", "300",
+                            "--capacity", "1000"])
+    got = json.loads(capsys.readouterr().out)
+    assert got["filled_bytes"] == 300 * (4 * 2 * 17 + 4 * 6 + 4 + 4)  # HalfCheetah: 17 / 6
+    assert got["file_bytes"] > got["filled_bytes"]  # the networks besides (dominant here)
+    assert {"save_peak_x_filled", "load_peak_x_filled"} <= set(got)

@@ -12,7 +12,8 @@ the one file per seed it needs before reading any payload.
 Memory: a checkpoint streams to its file. Numpy leaves are saved as the tensors that share
 their memory, because torch.save writes a tensor's bytes straight from it but pickles a numpy
 array through copies of it (a Humanoid replay is 2.9 GB a seed at 1M steps; writing it
-through ``io.BytesIO`` peaked at about 8x the filled replay, ``scripts/checkpoint_memory.py``).
+through ``io.BytesIO`` peaked at about 8x the filled replay, ``python -m
+divrepro.bench.checkpoint_memory``).
 Files of the first layout (``MAGIC_V1``: no step, payload with pickled arrays) still load.
 """
 

@@ -7,7 +7,7 @@ as a run of that many steps would), then writes every seed's checkpoint the way
 runs/resume.py does and reads them back the way a resume does, each in a fresh subprocess so
 that each peak is its own (Linux: VmHWM reset by clear_refs just before):
 
-    python scripts/checkpoint_memory.py --task Humanoid --seeds 2 --rows 100000 --capacity 200000
+    python -m divrepro.bench.checkpoint_memory --task Humanoid --seeds 2 --rows 100000
 
 prints one JSON line: the filled replay's bytes, and the save's and load's peak RSS above the
 process with its replay filled, in bytes and as multiples of the filled replay.
@@ -75,7 +75,7 @@ def _child(args: argparse.Namespace) -> dict[str, int]:
             "file_bytes": sum((p / checkpoint.CURRENT).stat().st_size for p in paths)}
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--task", default="Humanoid")
     p.add_argument("--seeds", type=int, default=2)
@@ -83,14 +83,16 @@ def main() -> None:
     p.add_argument("--capacity", type=int, default=200_000)
     p.add_argument("--phase", choices=["save", "load"], help=argparse.SUPPRESS)
     p.add_argument("--dir", help=argparse.SUPPRESS)
-    args = p.parse_args()
+    argv = sys.argv[1:] if argv is None else argv
+    args = p.parse_args(argv)
     if args.phase:
         print(json.dumps(_child(args)))
         return
     out: dict[str, object] = {k: getattr(args, k) for k in ("task", "seeds", "rows", "capacity")}
     with tempfile.TemporaryDirectory() as tmp:
         for phase in ("save", "load"):
-            cmd = [sys.executable, __file__, *sys.argv[1:], "--phase", phase, "--dir", tmp]
+            cmd = [sys.executable, "-m", "divrepro.bench.checkpoint_memory", *argv,
+                   "--phase", phase, "--dir", tmp]
             got = json.loads(subprocess.run(cmd, check=True, capture_output=True,
                                             text=True).stdout.splitlines()[-1])
             out["filled_bytes"], out["file_bytes"] = got["filled_bytes"], got["file_bytes"]
