@@ -77,10 +77,20 @@ class FrameReplay:
                "terminated": self.dones[idx], "q_prior": self.q_prior[idx]}
         return {k: torch.from_numpy(v).unsqueeze(0) for k, v in out.items()}
 
+    _ARRAYS = ("frames", "actions", "rewards", "dones", "first", "q_prior")
+
     def state(self) -> dict[str, Any]:
-        return {k: getattr(self, k) for k in ("frames", "actions", "rewards", "dones", "first",
-                                               "q_prior", "ptr", "size", "_pending")}
+        """Views of the slots written so far (the pending one included: add_state fills it
+        before ``size`` counts it), the pointer, the fill level and the pending flag: an
+        early checkpoint of a 1M-slot replay (7 GB of frames) holds what was stored."""
+        written = self.capacity if self.size == self.capacity else self.size + self._pending
+        return {**{k: getattr(self, k)[:written] for k in self._ARRAYS},
+                "ptr": self.ptr, "size": self.size, "_pending": self._pending}
 
     def load_state(self, st: dict[str, Any]) -> None:
-        for k, v in st.items():
-            setattr(self, k, v)
+        for k in self._ARRAYS:
+            if len(st[k]) == self.capacity:
+                setattr(self, k, st[k])  # a full replay: keep the loaded arrays, no copy
+            else:
+                getattr(self, k)[: len(st[k])] = st[k]
+        self.ptr, self.size, self._pending = int(st["ptr"]), int(st["size"]), bool(st["_pending"])

@@ -80,6 +80,7 @@ def atomic_write_stream(path: Path, write: Callable[[BinaryIO], None]) -> None:
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """:func:`atomic_write_stream` of ``data``."""
     atomic_write_stream(path, lambda f: f.write(data))
 
 

@@ -19,6 +19,7 @@ Files of the first layout (``MAGIC_V1``: no step, payload with pickled arrays) s
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import io
 from collections.abc import Callable
@@ -125,42 +126,67 @@ class _Array:
         self.tensor = tensor
 
 
-def _pack(tree: Any) -> Any:
-    """Numpy arrays (in dicts, lists and tuples) as :class:`_Array`; the rest as it is."""
+def _as_tensor(arr: np.ndarray) -> torch.Tensor | None:
+    """The tensor sharing ``arr``'s memory, or None for what torch cannot hold (object,
+    big-endian and long-double arrays stay pickled)."""
+    if arr.dtype.kind not in "biufc" or not arr.dtype.isnative:
+        return None
+    if not (arr.flags.c_contiguous and arr.flags.writeable):
+        arr = arr.copy()
+    try:
+        return torch.from_numpy(arr)
+    except TypeError:
+        return None
+
+
+def _map(tree: Any, leaf: Callable[[Any], Any]) -> Any:
+    """``leaf`` on every leaf under dicts (their type and attributes kept: a state_dict's
+    OrderedDict keeps its ``_metadata``) and plain lists and tuples (named ones are leaves).
+    An array that appears twice comes back as two equal arrays."""
     if isinstance(tree, dict):
-        return {k: _pack(v) for k, v in tree.items()}
-    if type(tree) in (list, tuple):  # plain ones: a named tuple is kept whole
-        return type(tree)(_pack(v) for v in tree)
-    if isinstance(tree, np.ndarray) and tree.dtype.kind in "biufc":
-        arr = tree if tree.flags.c_contiguous and tree.flags.writeable else tree.copy()
-        return _Array(torch.from_numpy(arr))
-    return tree
+        out = copy.copy(tree)
+        for k, v in tree.items():
+            out[k] = _map(v, leaf)
+        return out
+    if type(tree) in (list, tuple):
+        return type(tree)(_map(v, leaf) for v in tree)
+    return leaf(tree)
+
+
+def _pack(tree: Any) -> Any:
+    def leaf(x: Any) -> Any:
+        t = _as_tensor(x) if isinstance(x, np.ndarray) else None
+        return x if t is None else _Array(t)
+    return _map(tree, leaf)
 
 
 def _unpack(tree: Any) -> Any:
-    if isinstance(tree, dict):
-        return {k: _unpack(v) for k, v in tree.items()}
-    if type(tree) in (list, tuple):  # plain ones: a named tuple is kept whole
-        return type(tree)(_unpack(v) for v in tree)
-    return tree.tensor.numpy() if isinstance(tree, _Array) else tree
+    return _map(tree, lambda x: x.tensor.numpy() if isinstance(x, _Array) else x)
 
 
 class _Hashing:
-    """A write-only file that hashes what passes through it (torch.save's buffer)."""
+    """A write-only file that hashes what passes through it (torch.save's buffer). torch's
+    zip writer turns a failed write into a RuntimeError; the OSError is kept for write()."""
 
     def __init__(self, f: IO[bytes], h: Any) -> None:
-        self.f, self.h = f, h
+        self.f, self.h, self.error = f, h, None
 
     def write(self, data: Any) -> int:
         self.h.update(data)
-        return self.f.write(data)
+        try:
+            return self.f.write(data)
+        except OSError as err:
+            self.error = err
+            raise
 
     def flush(self) -> None:
         self.f.flush()
 
 
 class _Window(io.RawIOBase):
-    """The part of a seekable file from ``start`` on, as a file of its own (torch.load's)."""
+    """The part of a seekable file from ``start`` on, as a file of its own: torch.load reads
+    a zip from a file's start (torch 2.13 copes with an offset, older ones, which
+    pyproject allows, measured the file from the wrong place)."""
 
     def __init__(self, f: IO[bytes], start: int) -> None:
         self.f, self.start = f, start
@@ -189,7 +215,13 @@ def write(f: IO[bytes], state: dict[str, Any]) -> None:
     start = f.tell()
     f.write(MAGIC + step + bytes(32))  # the digest goes in once the payload is written
     h = hashlib.sha256(step)
-    torch.save(_pack(state), _Hashing(f, h))
+    out = _Hashing(f, h)
+    try:
+        torch.save(_pack(state), out)
+    except RuntimeError:
+        if out.error is not None:  # a full disk: the caller's OSError, not torch's wrapper
+            raise out.error from None
+        raise
     end = f.tell()
     f.seek(start + len(MAGIC) + 8)
     f.write(h.digest())
@@ -266,22 +298,24 @@ def save(run_dir: Path, state: dict[str, Any]) -> None:
     atomic_write_stream(current, lambda f: write(f, state))
 
 
-def _usable(run_dir: Path, warn: Callable[[str], None]) -> dict[int, Callable[[], Any]]:
-    """Step -> loader of each whole checkpoint of one seed, checked without loading it (the
-    first layout's files excepted); corrupt files are reported and skipped."""
-    out: dict[int, Callable[[], Any]] = {}
+def _candidates(
+    run_dir: Path, warn: Callable[[str], None]
+) -> dict[int, tuple[Path, Callable[[], dict[str, Any]]]]:
+    """Step -> (file, loader) of one seed's checkpoints, from their headers alone (a file of
+    the first layout is loaded to learn its step); a bad header is reported and skipped."""
+    out: dict[int, tuple[Path, Callable[[], dict[str, Any]]]] = {}
     for name in (CURRENT, PREVIOUS):
         path = Path(run_dir) / name
         if not path.exists():
             continue
         try:
             with path.open("rb") as f:
-                if header_step(f) is None:
-                    f.seek(0)
-                    state = _decode_v1(f.read())
-                    out.setdefault(state["shared"]["step"], lambda s=state: s)
-                else:
-                    out.setdefault(_verify(f, 0), lambda p=path: _load(p))
+                step = header_step(f)
+            if step is None:
+                state = _load(path)
+                out.setdefault(state["shared"]["step"], (path, lambda s=state: s))
+            else:
+                out.setdefault(step, (path, lambda p=path: _load(p)))
         except Exception as err:  # noqa: BLE001 - any failure to read means unusable
             warn(f"checkpoint {path} is unusable ({err}); falling back")
     return out
@@ -289,20 +323,30 @@ def _usable(run_dir: Path, warn: Callable[[str], None]) -> dict[int, Callable[[]
 
 def _load(path: Path) -> dict[str, Any]:
     with path.open("rb") as f:
-        return _payload(f, 0)
+        return read(f)
 
 
 def latest_common(
     run_dirs: list[Path], warn: Callable[[str], None]
 ) -> dict[str, Any] | None:
-    """The merged state at the newest step that every seed has a valid checkpoint for. Only
-    the files of that step are loaded: a replay-sized checkpoint is read once."""
-    per_seed = [_usable(d, warn) for d in run_dirs]
-    common = set.intersection(*(set(c) for c in per_seed)) if per_seed else set()
-    if not common:
-        return None
-    step = max(common)
-    return merge([c[step]() for c in per_seed])
+    """The merged state at the newest step every seed has a whole checkpoint of. Only the
+    files of the step tried are checked and loaded (a checksum pass, then the load): a
+    replay-sized checkpoint is not loaded to be dropped. A file that fails is reported and
+    the next common step is tried."""
+    per_seed = [_candidates(d, warn) for d in run_dirs]
+    while per_seed and (common := set.intersection(*(set(c) for c in per_seed))):
+        step, states = max(common), []
+        for c in per_seed:
+            path, load = c[step]
+            try:
+                states.append(load())
+            except Exception as err:  # noqa: BLE001 - any failure to read means unusable
+                warn(f"checkpoint {path} is unusable ({err}); falling back")
+                del c[step]
+                break
+        else:
+            return merge(states)
+    return None
 
 
 def remove(run_dir: Path) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import io
 import tracemalloc
@@ -11,6 +12,7 @@ import numpy as np
 import pytest
 import torch
 
+from divrepro.core.frame_replay import FrameReplay
 from divrepro.core.replay import EnsembleReplay
 from divrepro.runs import checkpoint
 
@@ -50,6 +52,9 @@ def test_saving_streams_numpy_leaves_without_copying_them(tmp_path):
     finally:
         tracemalloc.stop()
     assert peak < 1_000_000, peak
+    # tracemalloc does not see torch's allocations: the saved tensor must be the array itself
+    packed = checkpoint._pack(_state(7, obs))["per_seed"]["replay"]["obs"]
+    assert np.shares_memory(packed.tensor.numpy(), obs)
     got = checkpoint.latest_common([tmp_path], print)
     assert isinstance(got["per_seed"]["replay"]["obs"], np.ndarray)
     np.testing.assert_array_equal(got["per_seed"]["replay"]["obs"], obs)
@@ -58,8 +63,9 @@ def test_saving_streams_numpy_leaves_without_copying_them(tmp_path):
 
 
 def test_a_resume_loads_only_the_files_of_the_step_it_resumes(tmp_path, monkeypatch):
-    """Both seeds hold steps 100 and 200: only the step-200 file of each is loaded (its
-    checksum and header are read for both), and a seed lacking 200 moves both to 100."""
+    """Both seeds hold steps 100 and 200: only the step-200 file of each is loaded (the
+    step-100 ones are read for their headers only), and a seed lacking 200 moves both
+    to 100."""
     dirs = [tmp_path / "seed-0", tmp_path / "seed-1"]
     for d in dirs:
         for step in (100, 200):
@@ -100,3 +106,59 @@ def test_a_flipped_byte_anywhere_makes_the_file_unusable(tmp_path, where):
     warned: list[str] = []
     assert checkpoint.latest_common([tmp_path], warned.append) is None
     assert len(warned) == 1 and "unusable" in warned[0]
+
+
+def test_a_frame_replay_checkpoints_its_written_slots_and_the_pending_one():
+    """5 transitions recorded and a 6th state added (pending its action) of 1,000 slots: the
+    file holds about 6 frames, and a fresh replay loaded from it equals the original."""
+    replay = FrameReplay(1_000, (84, 84), 4, n_actions=3)
+    gen = np.random.default_rng(0)
+    for t in range(6):
+        replay.add_state(gen.integers(0, 255, (4, 84, 84), dtype=np.uint8), first=t == 0)
+        if t < 5:
+            replay.record(t % 3, 1.0, False, gen.random(3).astype(np.float32))
+    blob = checkpoint.encode({"shared": {"step": 5}, "per_seed": {"replay": [replay.state()]}})
+    assert len(blob) < 20 * 84 * 84  # every slot would be 1,000 frames: 7 MB
+    fresh = FrameReplay(1_000, (84, 84), 4, n_actions=3)
+    fresh.load_state(checkpoint.decode(blob)["per_seed"]["replay"][0])
+    assert (fresh.ptr, fresh.size, fresh._pending) == (5, 5, True)
+    for name in FrameReplay._ARRAYS:
+        np.testing.assert_array_equal(getattr(fresh, name), getattr(replay, name), err_msg=name)
+
+
+class _DiskFillsAfter:
+    """A file whose writes fail with ENOSPC once ``room`` bytes are written."""
+
+    def __init__(self, room: int) -> None:
+        self.f, self.room = io.BytesIO(), room
+
+    def write(self, data):
+        if self.f.tell() + len(data) > self.room:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return self.f.write(data)
+
+    def __getattr__(self, name):
+        return getattr(self.f, name)
+
+
+@pytest.mark.parametrize("room", [100, 100_000])  # inside the header; inside a tensor's bytes
+def test_a_full_disk_while_writing_raises_the_oserror(room):
+    """torch's zip writer wraps a failed write in RuntimeError; the caller (runs/resume.py)
+    turns an OSError into its one-line message, so write() re-raises the OSError."""
+    with pytest.raises(OSError) as err:
+        checkpoint.write(_DiskFillsAfter(room), _state(3, np.ones((1, 100_000), np.float32)))
+    assert err.value.errno == errno.ENOSPC
+
+
+def test_a_file_whose_checksum_holds_but_does_not_load_falls_back(tmp_path):
+    """Step 200's file is whole by its checksum but no torch file: reported, and step 100's
+    (the previous) is used."""
+    checkpoint.save(tmp_path, _state(100, np.zeros((1, 2), np.float32)))
+    (tmp_path / checkpoint.CURRENT).replace(tmp_path / checkpoint.PREVIOUS)
+    step, payload = (200).to_bytes(8, "little"), b"not a torch file"
+    (tmp_path / checkpoint.CURRENT).write_bytes(
+        checkpoint.MAGIC + step + hashlib.sha256(step + payload).digest() + payload)
+    warned: list[str] = []
+    got = checkpoint.latest_common([tmp_path], warned.append)
+    assert got is not None and got["shared"]["step"] == 100
+    assert len(warned) == 1 and "checkpoint.pt is unusable" in warned[0]

@@ -249,6 +249,37 @@ def test_ddpg_resume_is_bit_identical(method):
                 assert torch.equal(x, y), (opt, key)
 
 
+def test_ddpg_resume_after_the_replay_wrapped_is_bit_identical():
+    """A 120-row replay has wrapped by step 237 (size == capacity, the pointer mid-ring): the
+    replay loaded from the checkpoint files equals the saved one row for row, and the
+    resumed run ends as the uninterrupted one."""
+    import gymnasium as gym
+
+    from divrepro.algos.ddpg import DDPGConfig
+    from divrepro.algos.ddpg_trainer import DDPGTrainer
+
+    cfg = DDPGConfig(method="ddpg-div-dis", total_steps=500, learning_starts=100,
+                     buffer_size=120)
+
+    def make():
+        return DDPGTrainer(cfg, lambda: gym.make("Pendulum-v1"), [0, 1])
+
+    part = make()
+    part.run(until=237)
+    assert (part.replay.size, part.replay.ptr) == (120, 237 % 120)
+    state = part.state_dict()
+    loaded = make()
+    loaded.load_state_dict(checkpoint.merge(
+        [checkpoint.decode(checkpoint.encode(checkpoint.split(state, k))) for k in (0, 1)]))
+    assert (loaded.replay.size, loaded.replay.ptr) == (120, 117)
+    for name in part.replay.FIELDS:
+        np.testing.assert_array_equal(getattr(loaded.replay, name),
+                                      getattr(part.replay, name), err_msg=name)
+    whole, resumed = _split_merge_resume(make, 237)
+    for x, y in zip(resumed.learner.actor.parameters(), whole.learner.actor.parameters()):
+        assert torch.equal(x, y)
+
+
 def test_ddpg_resume_mid_episode_keeps_the_torso_log():
     """A half-cheetah resumed mid-episode logs the same torso pitch and on-its-back share: the
     episode's count of steps on its back is part of the checkpoint."""
