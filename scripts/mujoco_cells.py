@@ -28,6 +28,18 @@ from divrepro.report.load import find_runs
 from divrepro.report.scores import ends_on_back, first_reward_step, last_ten_mean
 
 
+def _window_mean(p: pd.DataFrame, col: str, steps: int, first: bool) -> float:
+    """Mean of ``col`` over the episodes of the first or the last 100K steps."""
+    keep = p["step"] <= 100_000 if first else p["step"] > steps - 100_000
+    return float(pd.to_numeric(p.loc[keep, col], errors="coerce").mean())
+
+
+def _windows(p: list[pd.DataFrame], col: str, steps: int, digits: int) -> str:
+    """"first / last": the mean over seeds of each seed's first- and last-100K means."""
+    return " / ".join(f"{np.nanmean([_window_mean(x, col, steps, w) for x in p]):.{digits}f}"
+                      for w in (True, False))
+
+
 def _phase_mean(p: pd.DataFrame, col: str, steps: int, late: bool = False) -> float:
     if col not in p:
         return np.nan
@@ -59,6 +71,8 @@ def main() -> None:
             line.append(f"found {sum(f == f for f in first)} of {len(runs)}, median first "
                         f"{np.nanmedian(first) if any(f == f for f in first) else np.nan:.0f}")
         p = [r.progress for r in runs]
+        if not sparse:
+            line.append("return first / last 100K " + _windows(p, "return", steps, 0))
         line.append(f"saturated {med([saturated_share(x, steps) for x in p]):.2f} / "
                     f"{med([_phase_mean(x, 'saturated_share', steps, True) for x in p]):.2f}")
         if "div" in method:
@@ -78,8 +92,12 @@ def main() -> None:
             line.append(f"length {med([last_ten_mean(r, 'length') for r in runs]):.0f}, height "
                         f"{med([last_ten_mean(r, 'torso_height') for r in runs]):.2f}, lean "
                         f"{med([last_ten_mean(r, 'torso_lean') for r in runs]):.2f}")
-        line.append("wall " + " ".join(f"{r.result.get('wall_time_s', 0):.0f}" for r in runs[:1])
-                    + " s")
+            line.append("first / last 100K: " + ", ".join(
+                f"{col} {_windows(p, col, steps, d)}"
+                for col, d in (("length", 0), ("torso_height", 2), ("torso_lean", 2))))
+        # one wall time per process: a cell split across the cores has one per half
+        walls = dict.fromkeys(f"{r.result.get('wall_time_s', 0):.0f}" for r in runs)
+        line.append("wall " + " / ".join(walls) + " s")
         print("; ".join(line))
 
 
