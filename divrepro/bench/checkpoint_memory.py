@@ -43,8 +43,9 @@ def _trainer(task: str, seeds: int, rows: int, capacity: int):  # noqa: ANN202 -
     import divrepro.envs  # noqa: F401 - registers the tasks
     from divrepro.algos.ddpg import DDPGConfig
     from divrepro.algos.ddpg_trainer import DDPGTrainer
+    from divrepro.sections.mujoco import TASKS
 
-    env_id = {"Humanoid": "Humanoid-v5", "HalfCheetah": "HalfCheetah-v5"}.get(task, task)
+    env_id = TASKS[task]
     cfg = DDPGConfig(method="ddpg-div-dis", total_steps=capacity)
     trainer = DDPGTrainer(cfg, lambda: gym.make(env_id), list(range(seeds)))
     replay, gen = trainer.replay, np.random.default_rng(0)

@@ -1,4 +1,4 @@
-"""The checkpoint file: what it holds, what writing and reading it cost, the first layout."""
+"""The saved state's file: what it holds, what writing and reading it cost, the first layout."""
 
 from __future__ import annotations
 
